@@ -104,9 +104,13 @@ inline void book_break(const double *rec, double share, double *e)
 // them for monodisperse types). `rec` is the record of an existing contact or, when `exists`
 // is false, scratch space that becomes the record if the contact forms.
 // Returns the status; the host creates/deletes its record accordingly.
+// `initial`: the host is setting a run up (no time passes): a contact created now is part of
+// the initial state (read_data, create_atoms, displace_atoms), not an event of the dynamics, so
+// it books no snap-in or asperity energy and gets no kick; its U is elastic energy from the
+// start. (Contacts restored by read_restart already exist.)
 inline Status evaluate_normal(const jkr::Material &mat, const jkr::Scales &s,
                               const NormalOptions &opt, const Grains &g, bool exists, double *rec,
-                              Result &res)
+                              Result &res, bool initial = false)
 {
   const double rsq = dot3(g.dx, g.dx);
   const double rsum = g.ri + g.rj;
@@ -134,8 +138,8 @@ inline Status evaluate_normal(const jkr::Material &mat, const jkr::Scales &s,
     rec[Record::PHI] = 0.0;
     rec[Record::UT] = rec[Record::UT + 1] = rec[Record::UT + 2] = 0.0;
     // snapping in past delta = 0 within one step: the energy below formation is heat
-    res.e[Energy::D_BREAK] = -u;
-    if (vn < 0.0 && opt.yh > 0.0) { // approaching: asperity flattening, normal motion only
+    if (!initial) res.e[Energy::D_BREAK] = -u;
+    if (!initial && vn < 0.0 && opt.yh > 0.0) { // approaching: asperity flattening, normal only
       const double eimp = 0.5 * mu * vn * vn;
       const double eloss = jkr::asperity_loss(mat, s, opt.yh, eimp);
       const double vnew = -jkr::speed_after_loss(mu, -vn, eloss);
@@ -170,7 +174,8 @@ inline Status evaluate_normal(const jkr::Material &mat, const jkr::Scales &s,
 // grain, `vrel` the grain velocity relative to the wall.
 inline Status evaluate_wall_normal(const jkr::Material &mat, const NormalOptions &opt, double h,
                                    const double *nw, const double *vrel, double ri, double mi,
-                                   bool exists, double *rec, Result &res)
+                                   bool exists, double *rec, Result &res,
+                                   bool initial = false)
 {
   const double delta = ri - h;
   if (!exists && delta < 0.0) return res.status = Status::APART;
@@ -190,8 +195,8 @@ inline Status evaluate_wall_normal(const jkr::Material &mat, const NormalOptions
     }
     rec[Record::PHI] = 0.0;
     rec[Record::UT] = rec[Record::UT + 1] = rec[Record::UT + 2] = 0.0;
-    res.e[Energy::D_BREAK] = -u;
-    if (vn < 0.0 && opt.yh > 0.0) {
+    if (!initial) res.e[Energy::D_BREAK] = -u; // as evaluate_normal
+    if (!initial && vn < 0.0 && opt.yh > 0.0) {
       const double eloss = jkr::asperity_loss(mat, s, opt.yh, 0.5 * mi * vn * vn);
       const double vnew = -jkr::speed_after_loss(mi, -vn, eloss);
       for (int k = 0; k < 3; ++k) res.dvi[k] = (vnew - vn) * nw[k];

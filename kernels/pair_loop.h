@@ -146,7 +146,7 @@ class PairLoop {
     const bool mono = g.ri == maxrad[itype] && g.rj == maxrad[jtype];
     const jkr::Scales sc =
         mono ? scale_max[itype][jtype] : jkr::scales(mm.jkr, g.ri * g.rj / (g.ri + g.rj));
-    const Status status = evaluate_normal(mm.jkr, sc, opt, g, si >= 0, rec, res);
+    const Status status = evaluate_normal(mm.jkr, sc, opt, g, si >= 0, rec, res, !stepping);
     if (status == Status::APART) return false;
     if (status == Status::CREATED) {
       const double dcr = rec[Record::DELTA];

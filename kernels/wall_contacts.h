@@ -105,7 +105,7 @@ class WallContacts {
       vrel[dim] -= w.vwall;
       Result res;
       const Status status = evaluate_wall_normal(mm.jkr, opt, h, nw, vrel, ri, at.rmass[i],
-                                                 exists, r + 1, res);
+                                                 exists, r + 1, res, !stepping);
       if (status == Status::APART) continue;
       if (const friction::Params *fp = host.friction(mm, ri, t)) {
         // tangential dofs on the same record (kernels/contact.h)

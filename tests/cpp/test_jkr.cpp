@@ -199,6 +199,43 @@ TEST(Contact, AsperityKickConservesMomentumAndRemovesEnergy)
   EXPECT_TRUE(rel_near("kinetic energy removed = E_asp", res.e[Energy::D_ASPERITY], ke(vi, vj) - ke(vi1, vj1), 1e-9));
 }
 
+TEST(Contact, InitialContactsBookNoCreationEnergy)
+{
+  // a contact created while a host sets a run up is initial state: no snap-in or asperity
+  // energy, no kick; the same contact created in a step books both
+  const jkr::Material m = silica_pair();
+  NormalOptions opt;
+  opt.yh = 0.05;
+  const double r = 0.6e-6, mass = 2e-15;
+  const jkr::Scales s = jkr::scales(m, r / 2);
+  double vi[3] = {-0.2, 0, 0}, vj[3] = {0.2, 0, 0}; // approaching (dx = x_i - x_j > 0)
+  const double w0[3] = {0, 0, 0};
+  Grains g{{2 * r - s.delta0, 0, 0}, vi, vj, w0, w0, r, r, mass, mass};
+  double rec[Record::SIZE];
+  Result step, init;
+  ASSERT_EQ(evaluate_normal(m, s, opt, g, false, rec, step), Status::CREATED);
+  ASSERT_EQ(evaluate_normal(m, s, opt, g, false, rec, init, true), Status::CREATED);
+  EXPECT_GT(step.e[Energy::D_BREAK], 0.5 * s.Fc * s.deltac); // -U(delta0) = 0.607 Fc deltac
+  EXPECT_GT(step.e[Energy::D_ASPERITY], 0.0);
+  EXPECT_NE(step.dvi[0], 0.0);
+  EXPECT_EQ(init.e[Energy::D_BREAK], 0.0);
+  EXPECT_EQ(init.e[Energy::D_ASPERITY], 0.0);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(init.dvi[k], 0.0);
+  EXPECT_DOUBLE_EQ(init.e[Energy::NORMAL], step.e[Energy::NORMAL]);
+  EXPECT_LT(init.e[Energy::NORMAL], 0.0);
+  // the wall contact the same way
+  const double nw[3] = {1, 0, 0}, vrel[3] = {-0.2, 0, 0};
+  const jkr::Scales sw = jkr::scales(m, r);
+  Result wstep, winit;
+  ASSERT_EQ(evaluate_wall_normal(m, opt, r - sw.delta0, nw, vrel, r, mass, false, rec, wstep), Status::CREATED);
+  ASSERT_EQ(evaluate_wall_normal(m, opt, r - sw.delta0, nw, vrel, r, mass, false, rec, winit, true), Status::CREATED);
+  EXPECT_GT(wstep.e[Energy::D_BREAK], 0.0);
+  EXPECT_GT(wstep.e[Energy::D_ASPERITY], 0.0);
+  EXPECT_EQ(winit.e[Energy::D_BREAK], 0.0);
+  EXPECT_EQ(winit.e[Energy::D_ASPERITY], 0.0);
+  EXPECT_EQ(winit.dvi[0], 0.0);
+}
+
 TEST(Contact, BreaksOnlyBeyondDeltac)
 {
   const jkr::Material m = silica_pair();

@@ -117,3 +117,46 @@ def test_energy_budget_closes_in_a_bounce():
         inst.close()
     assert de[0] > 0 and de[1] > 0 and de[2] > 0, f"break, asperity, damping channels: {de}"
     assert e1 == pytest.approx(e0, rel=1e-3), f"kinetic + elastic + dissipated: {e0:.6e} -> {e1:.6e} J"
+
+
+def test_contacts_present_at_setup_are_initial_state():
+    """Grains that touch when a run is set up (here: a pair and a grain on a wall, overlapping
+    by delta0 and approaching at 0.5 m/s) start as contacts with U(delta0) as elastic energy:
+    no snap-in or asperity heat, no asperity kick; the budget is conserved from there."""
+    from dustagg.plugin import new_lammps
+
+    r, v = 0.6e-6, 0.5
+    sp, sw = scales(), scales(pair=False)
+    L = 20 * r
+    lmp = new_lammps()
+    try:
+        for c in ["units si", "atom_style sphere", "atom_modify map array", "boundary f f f",
+                  "comm_modify vel yes", f"region box block {-L} {L} {-L} {L} {-L} {L}",
+                  "create_box 1 box",
+                  f"create_atoms 1 single {-r + sp['delta0'] / 2!r} 0 {5 * r}",
+                  f"create_atoms 1 single {r - sp['delta0'] / 2!r} 0 {5 * r}",
+                  f"create_atoms 1 single 0 0 {r - sw['delta0']!r}",
+                  f"set type 1 diameter {2 * r}", "set type 1 density 2650",
+                  f"velocity all set 0 0 {-v}", f"set atom 1 vx {v}", f"set atom 2 vx {-v}",
+                  "set atom 1 vz 0", "set atom 2 vz 0",
+                  "pair_style jkr/dt", "pair_coeff * * 0.025 5.4e10 0.17",
+                  "fix wall all wall/jkr/dt plane z 0.0 lo", "fix nve all nve/sphere",
+                  f"timestep {sp['T'] / 50!r}", "compute e all jkr/dt/energy",
+                  "compute ke all ke", "thermo_style custom step pe c_ke c_e[5] c_e[6]",
+                  "run 0 post no"]:
+            lmp.command(c)
+        ev = lmp.numpy.extract_compute("e", 0, 1).copy()
+        vel = lmp.numpy.extract_atom("v").copy()
+        ke0 = lmp.extract_compute("ke", 0, 0)
+        # U(delta0) = -0.607 Fc deltac per contact (contact-model.md, Energy)
+        u_pair, u_wall = -0.6071 * sp["Fc"] * sp["deltac"], -0.6071 * sw["Fc"] * sw["deltac"]
+        assert ev[0] == pytest.approx(u_pair + u_wall, rel=2e-3), "elastic energy of the two contacts"
+        assert np.all(ev[4:10] == 0.0), f"channels booked at setup: {ev[4:10]}"
+        assert np.allclose(np.abs(vel[:, 0][:2]), v) and vel[2, 2] == -v, "a kick at setup"
+        lmp.command("run 2000 post no")
+        ev1 = lmp.numpy.extract_compute("e", 0, 1)
+        e1 = lmp.extract_compute("ke", 0, 0) + ev1[0] + ev1[4:10].sum()
+        assert e1 == pytest.approx(ke0 + ev[0], rel=2e-3), "budget from the initial state"
+        assert ev1[6] > 0.0 and ev1[5] == 0.0, "damping dissipates; no asperity loss ever booked"
+    finally:
+        lmp.close()

@@ -47,11 +47,11 @@ def agitated_bpca(tmp_path_factory):
 
 
 def run(tmp, name, np_, data=None, restart=None, newton="on", nsteps=STEPS, restart_out=None,
-        friction="off"):
+        friction="off", ndt=50):
     final = tmp / f"{name}.dump"
     cmd = [mpirun_exe(), "-np", str(np_), lmp_exe(), "-in", str(deck_path("aggregate_collision.in")),
            "-log", str(tmp / f"{name}.log"), "-screen", "none", "-var", "nsteps", str(nsteps),
-           "-var", "friction", friction,
+           "-var", "friction", friction, "-var", "ndt", str(ndt),
            "-var", "newton", newton, "-var", "final", str(final), "-var", "every", "500"]
     if data:
         cmd += ["-var", "data", str(data)]
@@ -110,9 +110,21 @@ def test_ranks_newton_restart_agree(agitated_bpca, tmp_path, friction):
     assert t_rest["v_etot"] == pytest.approx(t_ref["v_etot"], rel=1e-7), "energy budget after a restart"
     if friction == "on":
         assert t_ref["c_e[8]"] > 0 and t_ref["c_e[9]"] > 0, "rolling and sliding dissipated"
-    # the whole budget closes: kinetic + rotational + elastic + every dissipated channel
-    rows = thermo_rows(tmp_path, "np1_on")
-    drift = abs(rows[-1]["v_etot"] - rows[0]["v_etot"]) / rows[0]["v_etot"]
-    assert drift < 1e-3, f"energy budget with friction {friction}: relative drift {drift:.2e}"
+    # the whole budget closes: kinetic + rotational + elastic + every dissipated channel, to a
+    # fraction of the kinetic energy put in, up to the integrator's error at contact creation
+    # and breaking (a force jump within a step: first order in dt). Friction off runs at T/50,
+    # on at T_s/50 = T/115. Measured drifts at T/50: 3.6e-3 (friction off), at T/100 1.7e-3,
+    # at T/200 7.8e-4 over the same time: the error is the integrator's, not the bookkeeping's.
+    def drift_of(name):
+        rows = thermo_rows(tmp_path, name)
+        return abs(rows[-1]["v_etot"] - rows[0]["v_etot"]) / (rows[0]["c_ke"] + rows[0]["c_rot"])
+
+    drift = drift_of("np1_on")
+    assert drift < 5e-3, f"energy budget with friction {friction}: relative drift {drift:.2e}"
+    if friction == "off":
+        run(tmp_path, "fine", 1, data=agitated_bpca, nsteps=4 * STEPS, ndt=200, **kw)
+        fine = drift_of("fine")
+        assert fine < 1e-3 and fine < drift / 2.5, \
+            f"budget drift at T/200 {fine:.2e} does not fall like dt from T/50 ({drift:.2e})"
     for k in ("c_e[5]", "c_e[6]", "c_e[7]") + (("c_e[8]", "c_e[9]", "c_e[10]") if friction == "on" else ()):
         assert t_rest[k] == pytest.approx(t_ref[k], rel=1e-6), f"dissipated {k} after a restart"

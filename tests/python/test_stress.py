@@ -120,9 +120,11 @@ def test_head_on_aggregates(tmp_path, v):
                                      f"log {log} append", "thermo_modify lost error"])
     assert out["finite"], f"v = {v}: NaN in the final state"
     assert out["natoms"] == 80, f"v = {v}: atoms lost ({out['natoms']} of 80)"
+    # the relaxed aggregates' own contacts start at delta0 with U < 0 (pe_initial): initial
+    # state, not dissipation
+    assert out["pe_initial"] < 0.0
     etot = out["ke_final"] + out["pe_final"] + out["dissipated"]
-    err = abs(etot - out["e_impact"]) / out["e_impact"]
-    # the initial pe is 0 (the builders' grains touch at delta = 0)
+    err = abs(etot - out["e_impact"] - out["pe_initial"]) / out["e_impact"]
     assert err < 5e-3, f"v = {v}: energy budget off by {err:.2e} of the impact energy"
     if v >= 100.0:
         assert any("small-strain" in w for w in warnings_of(log)), \
@@ -533,7 +535,7 @@ def test_head_on_aggregates_200(tmp_path, v):
                                  n_orientations_phi=4)
     assert out["finite"] and out["natoms"] == 400
     etot = out["ke_final"] + out["pe_final"] + out["dissipated"]
-    assert abs(etot - out["e_impact"]) / out["e_impact"] < 5e-3
+    assert abs(etot - out["e_impact"] - out["pe_initial"]) / out["e_impact"] < 5e-3
 
 
 def test_relaxed_bpca_keeps_its_grains(tmp_path):

@@ -436,7 +436,8 @@ def aggregate_collision(style: str, ndt: float, c: AggregateCollision, *,
     its contact list, granular: pairs with surface gap below 0.4808 deltac), phi_sigma of the
     largest fragment, energy dissipated (jkr/dt: the six channels of compute jkr/dt/energy;
     granular, which reports no contact energy: the kinetic + rotational energy lost), the
-    steps, and the wall time of the run."""
+    steps, and the wall time of the run. Budget (jkr/dt): ke_final + pe_final + dissipated =
+    e_impact + pe_initial."""
     from .analysis import Fragments
 
     setup = _collision_setup(c)
@@ -479,6 +480,9 @@ def aggregate_collision(style: str, ndt: float, c: AggregateCollision, *,
 
             tm.run("run 0 post no")
             e0 = kinetic()
+            # the aggregates' own contacts, U(delta0) < 0 each (initial state: the dissipation
+            # channels start at zero, docs/contact-model.md)
+            pe0 = lmp.get_thermo("pe") if style == "jkr/dt" else float("nan")
             tm.run(f"run {nsteps} post no")
             ke = kinetic()
             ids = lmp.numpy.extract_atom("id").copy()
@@ -519,6 +523,7 @@ def aggregate_collision(style: str, ndt: float, c: AggregateCollision, *,
     phi = float(st[0]["phi_sigma"]) if st else float("nan")
     return {"largest_fraction": float(frag.largest_fraction), "n_fragments": int(frag.n_fragments),
             "phi_sigma_largest": phi, "dissipated": float(dissipated), "e_impact": float(e0),
-            "dissipated_fraction": float(dissipated / e0), "pe_final": float(pe),
+            "dissipated_fraction": float(dissipated / e0), "pe_initial": float(pe0),
+            "pe_final": float(pe),
             "ke_final": float(ke), "natoms": int(natoms), "finite": bool(np.all(np.isfinite(x))),
             "steps": nsteps, "dt": dt, "wall": tm.wall}
