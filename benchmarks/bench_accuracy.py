@@ -163,63 +163,35 @@ def _hitting_seeds(n, b, count, limit=500):
     return seeds
 
 
-def part_aggregate(ndts_unused, quick, opts=None):
-    """``opts`` (from the --agg-* options) overrides the quick/full sizes: n, n_orient
-    (first hitting seeds for each b), ndt (T/ndt), b values, styles, settle, tag (file names)."""
-    if quick:
-        n, seeds, ndts, settle = 50, [1, 2, 3, 4], [25, 50, 115, 230], 30.0
-    else:
-        n, seeds, ndts, settle = 1000, [1, 2, 3, 4, 5, 6], [25, 35, 50, 75, 115, 200, 400], 100.0
-    bs, styles, tag, n_orient = (0.0, 0.75), nm.STYLES, "", None
-    if opts:
-        n = opts.get("n") or n
-        ndts = opts.get("ndt") or ndts
-        settle = opts.get("settle") or settle
-        bs = opts.get("b") or bs
-        styles = opts.get("styles") or styles
-        tag = opts.get("tag") or ""
-        n_orient = opts.get("n_orient")
-    rows, raw = [], []
-    OUT.mkdir(parents=True, exist_ok=True)
-    runs_path = OUT / f"accuracy_aggregate{tag}_runs.csv"
-    runs_fh, runs_w = None, None
+def _agg_collision(job):
+    """One collision of the aggregate sweep (a worker of the pool): (b, style, ndt, seed, n,
+    settle) -> (job, outcome or None, note)."""
+    b, style, ndt, seed, n, settle = job
+    c = nm.AggregateCollision(n=n, dv=1.0, b_over_bmax=b, orientation_seed=seed,
+                              friction=True, settle_periods=settle)
+    try:
+        return job, nm.aggregate_collision(style, ndt, c), ""
+    except Exception as exc:  # pair jkr/dt's dt check refuses the run, or LAMMPS fails
+        return job, None, "refused: " + str(exc).strip().split("\n")[0][:100]
+
+
+def _agg_means(raw, notes, n, tag):
+    """Means over orientations per (b, style, ndt) against each style's smallest dt, in the
+    format of the other parts: ``accuracy_aggregate<tag>.csv``. ``raw``: one dict per
+    collision (the runs CSV); ``notes``: {(b, style, ndt): why no collision ran}."""
+    bs = sorted({r["b"] for r in raw} | {k[0] for k in notes})
+    styles = [s_ for s_ in nm.STYLES if any(r["style"] == s_ for r in raw)
+              or any(k[1] == s_ for k in notes)]
+    rows = []
     for b in bs:
-        if n_orient:
-            seeds = _hitting_seeds(n, b, n_orient)
-            log(f"  b={b}: orientation seeds (first {n_orient} that hit) {seeds}")
         for style in styles:
+            rb = [r for r in raw if r["b"] == b and r["style"] == style]
             per_ndt = {}
-            for ndt in ndts:
-                outs, wall, note = [], 0.0, ""
-                for seed in seeds:
-                    c = nm.AggregateCollision(n=n, dv=1.0, b_over_bmax=b, orientation_seed=seed,
-                                              friction=True, settle_periods=settle)
-                    if nm._collision_setup(c).geometric_miss:  # straight paths never meet
-                        continue
-                    try:
-                        o = nm.aggregate_collision(style, ndt, c)
-                    except Exception as exc:  # pair jkr/dt's dt check refuses the run
-                        note = "refused: " + str(exc).split("\n")[0][:80]
-                        outs = []
-                        break
-                    outs.append(o)
-                    wall += o["wall"]
-                    raw.append({"b": b, "style": style, "ndt": ndt, "seed": seed, **o})
-                    if runs_w is None:  # every collision as it finishes (partial runs survive)
-                        runs_fh = open(runs_path, "w", newline="")
-                        runs_w = csv.DictWriter(runs_fh, fieldnames=list(raw[-1].keys()))
-                        runs_w.writeheader()
-                    runs_w.writerow(raw[-1])
-                    runs_fh.flush()
-                    log(f"    b={b} {style} ndt {ndt:g} seed {seed}: "
-                        + " ".join(f"{k}={o[k]:.4g}" for k in AGG_OBS)
-                        + f" steps {o['steps']} ({o['wall']:.1f} s)")
-                per_ndt[ndt] = (outs, wall, note)
-                log(f"  aggregate b={b} {style:8s} ndt {ndt:g}: "
-                    + (note or " ".join(f"{k}={np.nanmean([o[k] for o in outs]):.4g}"
-                                        for k in AGG_OBS) + f" ({wall:.1f} s)"))
+            for ndt in sorted({r["ndt"] for r in rb} | {k[2] for k in notes if k[:2] == (b, style)}):
+                outs = [r for r in rb if abs(r["ndt"] - ndt) < 1e-9]
+                per_ndt[ndt] = (outs, sum(o["wall"] for o in outs), notes.get((b, style, ndt), ""))
+            valid = {k: v for k, v in per_ndt.items() if v[0]}
             for key in AGG_OBS:
-                valid = {k: v for k, v in per_ndt.items() if v[0]}
                 if not valid:
                     continue
                 ref_ndt = max(valid)
@@ -238,9 +210,97 @@ def part_aggregate(ndts_unused, quick, opts=None):
                                    sem_rel=sem / abs(ref) if ref else float("nan"))
                         row["note"] = f"n={n} x2, {len(outs)} orientations"
                     rows.append(row)
-    if runs_fh:
-        runs_fh.close()
     return write_csv(f"aggregate{tag}", rows), rows
+
+
+def part_aggregate(ndts_unused, quick, opts=None):
+    """``opts`` (from the --agg-* options) overrides the quick/full sizes: n, n_orient
+    (first hitting seeds, one count for every b or one per b), ndt (T/ndt for every style) and
+    ndt_granular (for granular only), b values, styles, settle, tag (file names), jobs
+    (collisions run side by side, one process each), resume (keep the collisions already in
+    the runs CSV and append the missing ones)."""
+    if quick:
+        n, n_orient, ndts, settle = 50, (4,), [25, 50, 115, 230], 30.0
+    else:
+        n, n_orient, ndts, settle = 1000, (3, 2), [10, 20, 25, 50, 115, 400], 30.0
+    bs, styles, tag, jobs, resume = (0.0, 0.75), nm.STYLES, "", 1, False
+    ndt_gran = None if quick else [10, 20, 25, 50, 115, 230]
+    opts = opts or {}
+    n = opts.get("n") or n
+    ndts = opts.get("ndt") or ndts
+    ndt_gran = opts.get("ndt_granular") or (ndt_gran if not opts.get("ndt") else None)
+    settle = opts.get("settle") or settle
+    bs = opts.get("b") or bs
+    styles = opts.get("styles") or styles
+    tag = opts.get("tag") or ""
+    n_orient = opts.get("n_orient") or n_orient
+    jobs = opts.get("jobs") or jobs
+    resume = bool(opts.get("resume"))
+    if len(n_orient) not in (1, len(bs)):
+        raise SystemExit(f"bench_accuracy aggregate: --agg-orientations {n_orient} must be one "
+                         f"count or one per --agg-b value {bs}")
+    OUT.mkdir(parents=True, exist_ok=True)
+    runs_path = OUT / f"accuracy_aggregate{tag}_runs.csv"
+    done, raw = set(), []
+    if resume and runs_path.is_file():
+        with open(runs_path) as fh:
+            for r in csv.DictReader(fh):
+                r = {k: (v if k == "style" else float(v) if k != "finite" else v == "True")
+                     for k, v in r.items()}
+                raw.append(r)
+                done.add((r["b"], r["style"], round(r["ndt"], 6), int(r["seed"])))
+        log(f"  resuming: {len(raw)} collisions already in {runs_path.name}")
+    todo = []
+    for i, b in enumerate(bs):
+        count = n_orient[i if len(n_orient) > 1 else 0]
+        seeds = _hitting_seeds(n, b, count)
+        log(f"  b={b}: orientation seeds (first {count} that hit) {seeds}")
+        for style in styles:
+            for ndt in (ndt_gran if style == "granular" and ndt_gran else ndts):
+                for seed in seeds:
+                    if (b, style, round(ndt, 6), seed) not in done:
+                        todo.append((b, style, ndt, seed, n, settle))
+    todo.sort(key=lambda j: -j[2])  # longest first: the pool finishes together
+    notes = {}
+    fields = None
+    fh = open(runs_path, "a" if resume and raw else "w", newline="")
+    writer = None
+    if resume and raw:
+        fields = list(raw[0].keys())
+        writer = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
+
+    def finished(job, o, note):
+        nonlocal writer
+        b, style, ndt, seed = job[:4]
+        if o is None:
+            notes[(b, style, ndt)] = note
+            log(f"    b={b} {style} ndt {ndt:g} seed {seed}: {note}")
+            return
+        raw.append({"b": b, "style": style, "ndt": ndt, "seed": seed, **o})
+        if writer is None:  # every collision as it finishes (partial runs survive)
+            writer = csv.DictWriter(fh, fieldnames=list(raw[-1].keys()))
+            writer.writeheader()
+        writer.writerow(raw[-1])
+        fh.flush()
+        log(f"    b={b} {style} ndt {ndt:g} seed {seed}: "
+            + " ".join(f"{k}={o[k]:.4g}" for k in AGG_OBS)
+            + f" steps {o['steps']} ({o['wall']:.1f} s)")
+
+    log(f"  {len(todo)} collisions to run, {jobs} at a time")
+    try:
+        if jobs > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+                for fut in as_completed([ex.submit(_agg_collision, j) for j in todo]):
+                    finished(*fut.result())
+        else:
+            for j in todo:
+                finished(*_agg_collision(j))
+    finally:
+        fh.close()
+    return _agg_means(raw, notes, n, tag)
 
 
 # ------------------------------------------------------------------ costs
@@ -469,8 +529,15 @@ def main():
     ap.add_argument("--quick", action="store_true", help="small sizes (~10 min for `all`)")
     g = ap.add_argument_group("aggregate part only (override the quick/full sizes)")
     g.add_argument("--agg-n", type=int, help="grains per aggregate")
-    g.add_argument("--agg-orientations", type=int,
-                   help="use the first N orientation seeds that hit, for each b")
+    g.add_argument("--agg-orientations", type=lambda s: tuple(int(x) for x in s.split(",")),
+                   help="use the first N orientation seeds that hit: one N, or one per b")
+    g.add_argument("--agg-ndt", type=lambda s: [float(x) for x in s.split(",")],
+                   help="dt = T/k for each k (comma list), T the normal pair period")
+    g.add_argument("--agg-ndt-granular", type=lambda s: [float(x) for x in s.split(",")],
+                   help="dt = T/k for pair_style granular only (default: as jkr/dt)")
+    g.add_argument("--agg-jobs", type=int, help="collisions run side by side (processes)")
+    g.add_argument("--agg-resume", action="store_true",
+                   help="keep the collisions already in the runs CSV, run the missing ones")
     g.add_argument("--agg-ndt-sliding", type=lambda s: [float(x) for x in s.split(",")],
                    help="dt = T_s/k for each k (comma list), T_s the sliding period")
     g.add_argument("--agg-b", type=lambda s: tuple(float(x) for x in s.split(",")),
@@ -485,13 +552,20 @@ def main():
         aggregate_dt_table(args.runs)
         return
     agg_opts = None
+    if args.agg_ndt and args.agg_ndt_sliding:
+        raise SystemExit("bench_accuracy aggregate: give --agg-ndt (T units) or "
+                         "--agg-ndt-sliding (T_s units), not both")
     if any(v is not None for v in (args.agg_n, args.agg_orientations, args.agg_ndt_sliding,
-                                   args.agg_b, args.agg_styles, args.agg_settle)) or args.agg_tag:
+                                   args.agg_ndt, args.agg_ndt_granular, args.agg_b,
+                                   args.agg_styles, args.agg_settle, args.agg_jobs)) \
+            or args.agg_tag or args.agg_resume:
         ratio = nm.SILICA.period / nm.SILICA.sliding_period
         agg_opts = {"n": args.agg_n, "n_orient": args.agg_orientations,
-                    "ndt": [k * ratio for k in args.agg_ndt_sliding] if args.agg_ndt_sliding else None,
+                    "ndt": ([k * ratio for k in args.agg_ndt_sliding] if args.agg_ndt_sliding
+                            else args.agg_ndt),
+                    "ndt_granular": args.agg_ndt_granular,
                     "b": args.agg_b, "styles": args.agg_styles, "settle": args.agg_settle,
-                    "tag": args.agg_tag}
+                    "tag": args.agg_tag, "jobs": args.agg_jobs, "resume": args.agg_resume}
     ndts = NDT_QUICK if args.quick else NDT_FULL
     t0 = time.perf_counter()
     parts = list(PARTS) if args.part == "all" else ([] if args.part == "plot" else [args.part])
