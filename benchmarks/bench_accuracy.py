@@ -15,6 +15,11 @@ error against the wall time of the runs (CSV + PNG in docs/benchmarks/, a Markdo
         --agg-settle 30 --agg-tag _n200_b0.75 --no-plot   # one aggregate sweep of chosen size
     PYTHONPATH=workflows .venv/bin/python benchmarks/bench_accuracy.py aggtable --runs \
         docs/benchmarks/accuracy_aggregate_n200_b*_runs.csv   # mean +- s.e. per dt, paired diffs
+    PYTHONPATH=workflows .venv/bin/python benchmarks/bench_accuracy.py aggregate --agg-jobs 2 \
+        --agg-tag _n1000 --agg-resume --no-plot   # the full mode's aggregates: 2 x 1000 grains,
+        # 3 head-on + 2 b = 0.75 b_max orientations, jkr/dt T/10..T/400, granular T/10..T/230,
+        # two collisions side by side (~2 h on 2 cores); --agg-resume continues a killed sweep
+    PYTHONPATH=workflows .venv/bin/python benchmarks/bench_accuracy.py plot --agg-tag _n1000
 
 Observables: sticking threshold grain-grain and grain-wall (bisection to 1e-4), coefficient
 of restitution at twice each style's reference threshold, sound speed along a 50-grain chain
@@ -398,7 +403,9 @@ def part_costs(ndts_unused, quick):
 
 
 # ------------------------------------------------------------------ plots and table
-def plot_and_table():
+def plot_and_table(agg_tag=""):
+    """Figure and table from the parts' CSVs; the aggregate panels from
+    ``accuracy_aggregate<agg_tag>.csv`` (``--agg-tag``: one tagged sweep)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -406,8 +413,9 @@ def plot_and_table():
 
     rows = []
     for p in sorted(OUT.glob("accuracy_*.csv")):
-        # per-collision files and the tagged (--agg-tag) aggregate sweeps are not in the plot
-        if p.name == "accuracy_costs.csv" or p.name.startswith("accuracy_aggregate_"):
+        # per-collision files and the other aggregate sweeps are not in the plot
+        if p.name == "accuracy_costs.csv" or (p.name.startswith("accuracy_aggregate")
+                                              and p.name != f"accuracy_aggregate{agg_tag}.csv"):
             continue
         with open(p) as fh:
             for r in csv.DictReader(fh):
@@ -466,53 +474,56 @@ def plot_and_table():
     log(f"  -> {(OUT / 'accuracy_table.md').relative_to(ROOT)}")
 
 
-def aggregate_dt_table(paths):
-    """Per b and observable, from per-collision CSVs (``accuracy_aggregate<tag>_runs.csv``):
+def aggregate_dt_table(paths, out=None):
+    """Per b, style and observable, from per-collision CSVs (``accuracy_aggregate<tag>_runs.csv``):
     mean +- standard error over orientations at each dt, the relative difference of the means
     to the smallest dt, its standard error (both means' errors combined), and the paired
     difference (same orientation at both dt) with its standard error, all relative to the
-    reference mean. Writes ``accuracy_aggregate_dt_table.md`` next to the first CSV."""
+    reference mean. Writes ``out`` (default ``accuracy_aggregate_dt_table.md`` next to the
+    first CSV)."""
     raw = []
     for p in paths:
         with open(p) as fh:
             raw += list(csv.DictReader(fh))
     ratio = nm.SILICA.period / nm.SILICA.sliding_period
-    lines = ["| b/b_max | observable | dt | orientations | mean ± s.e. | rel. diff. of means to "
-             "T_s/{k_ref} (± s.e.) | paired rel. diff. (± s.e.) | resolved (> 2 s.e.)? |",
-             "|---|---|---|---|---|---|---|---|"]
-    body = []
+    lines = ["| b/b_max | style | observable | dt = T/k (T_s/k) | orientations | mean ± s.e. | "
+             "rel. diff. of means to the smallest dt (± s.e.) | paired rel. diff. (± s.e.) | "
+             "resolved (> 2 s.e.)? |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for b in sorted({float(r["b"]) for r in raw}):
-        rb = [r for r in raw if float(r["b"]) == b]
-        ndts = sorted({float(r["ndt"]) for r in rb})
-        ref_ndt = max(ndts)
-        k_ref = ref_ndt / ratio
-        for key in AGG_OBS:
-            by = {nd: {int(r["seed"]): float(r[key]) for r in rb if float(r["ndt"]) == nd}
-                  for nd in ndts}
-            ref = np.array(list(by[ref_ndt].values()))
-            mref = ref.mean()
-            sref = ref.std(ddof=1) / math.sqrt(len(ref)) if len(ref) > 1 else float("nan")
-            for nd in ndts:
-                v = np.array(list(by[nd].values()))
-                m = v.mean()
-                se = v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else float("nan")
-                cell = f"{m:.4g} ± {se:.2g}"
-                if nd == ref_ndt:
-                    body.append(f"| {b:g} | {key} | T_s/{nd / ratio:.0f} | {len(v)} | {cell} | "
-                                "reference | | |")
-                    continue
-                d = (m - mref) / abs(mref)
-                sd = math.hypot(se, sref) / abs(mref)
-                common = sorted(set(by[nd]) & set(by[ref_ndt]))
-                pd = np.array([by[nd][s_] - by[ref_ndt][s_] for s_ in common]) / abs(mref)
-                pm = pd.mean()
-                ps = pd.std(ddof=1) / math.sqrt(len(pd)) if len(pd) > 1 else float("nan")
-                res = "yes" if (abs(d) > 2 * sd or abs(pm) > 2 * ps) else "no"
-                body.append(f"| {b:g} | {key} | T_s/{nd / ratio:.0f} | {len(v)} | {cell} | "
-                            f"{d:+.2%} ± {sd:.2%} | {pm:+.2%} ± {ps:.2%} | {res} |")
-    lines[0] = lines[0].replace("{k_ref}", f"{k_ref:.0f}")
-    table = "\n".join(lines + body) + "\n"
-    out = Path(paths[0]).parent / "accuracy_aggregate_dt_table.md"
+        for style in [s_ for s_ in nm.STYLES if any(r["style"] == s_ for r in raw)]:
+            rb = [r for r in raw if float(r["b"]) == b and r["style"] == style]
+            if not rb:
+                continue
+            ndts = sorted({float(r["ndt"]) for r in rb})
+            ref_ndt = max(ndts)
+            for key in AGG_OBS:
+                by = {nd: {int(float(r["seed"])): float(r[key]) for r in rb
+                           if float(r["ndt"]) == nd} for nd in ndts}
+                ref = np.array(list(by[ref_ndt].values()))
+                ref = ref[np.isfinite(ref)]
+                mref = ref.mean() if len(ref) else float("nan")
+                sref = ref.std(ddof=1) / math.sqrt(len(ref)) if len(ref) > 1 else float("nan")
+                for nd in ndts:
+                    v = np.array([x for x in by[nd].values() if math.isfinite(x)])
+                    m = v.mean() if len(v) else float("nan")
+                    se = v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else float("nan")
+                    head = (f"| {b:g} | {style} | {key} | T/{nd:.0f} (T_s/{nd / ratio:.3g}) | "
+                            f"{len(v)} | {m:.4g} ± {se:.2g} | ")
+                    if nd == ref_ndt:
+                        lines.append(head + "reference | | |")
+                        continue
+                    d = (m - mref) / abs(mref)
+                    sd = math.hypot(se, sref) / abs(mref)
+                    common = [s_ for s_ in sorted(set(by[nd]) & set(by[ref_ndt]))
+                              if math.isfinite(by[nd][s_]) and math.isfinite(by[ref_ndt][s_])]
+                    pd = np.array([by[nd][s_] - by[ref_ndt][s_] for s_ in common]) / abs(mref)
+                    pm = pd.mean() if len(pd) else float("nan")
+                    ps = pd.std(ddof=1) / math.sqrt(len(pd)) if len(pd) > 1 else float("nan")
+                    res = "yes" if (abs(d) > 2 * sd or abs(pm) > 2 * ps) else "no"
+                    lines.append(head + f"{d:+.2%} ± {sd:.2%} | {pm:+.2%} ± {ps:.2%} | {res} |")
+    table = "\n".join(lines) + "\n"
+    out = Path(out) if out else Path(paths[0]).parent / "accuracy_aggregate_dt_table.md"
     out.write_text(table)
     print(table)
     log(f"  -> {out}")
@@ -547,9 +558,10 @@ def main():
     g.add_argument("--agg-tag", default="", help="suffix of the output file names")
     g.add_argument("--no-plot", action="store_true", help="skip plot/table")
     g.add_argument("--runs", nargs="+", help="aggtable: per-collision CSVs to tabulate")
+    g.add_argument("--out", help="aggtable: the Markdown file to write")
     args = ap.parse_args()
     if args.part == "aggtable":
-        aggregate_dt_table(args.runs)
+        aggregate_dt_table(args.runs, args.out)
         return
     agg_opts = None
     if args.agg_ndt and args.agg_ndt_sliding:
@@ -581,7 +593,7 @@ def main():
         if p == "threshold":
             thresholds = rows
     if not args.no_plot:
-        plot_and_table()
+        plot_and_table(args.agg_tag)
     log(f"total {time.perf_counter() - t0:.0f} s")
 
 
