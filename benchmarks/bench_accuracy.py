@@ -350,7 +350,14 @@ def _loop_time(text):
     return float(m.group(1))
 
 
-def part_costs(ndts_unused, quick):
+COST_VARIANTS = ["default", "roll off", "slide off", "twist off", "friction off", "damping off",
+                 "skin 0.05", "skin 0.3", "skin 1.0", "nsq", "sort off", "newton off",
+                 "neigh every 1 check no", "mpi 2 ranks", "omp 2 threads"]
+
+
+def part_costs(ndts_unused, quick, variants=None, tag=""):
+    """``variants``: a subset of COST_VARIANTS ("default" always runs, as the baseline);
+    written to ``accuracy_costs<tag>.csv``."""
     from dustagg.campaign.placement import collision_setup
 
     n, steps, repeats = (300, 1000, 3) if quick else (1000, 2000, 5)
@@ -358,9 +365,14 @@ def part_costs(ndts_unused, quick):
     env = dict(os.environ)
     env["LD_LIBRARY_PATH"] = f"{Path(sys.prefix) / 'lib'}:{env.get('LD_LIBRARY_PATH', '')}"
     env["OMP_NUM_THREADS"] = "1"
-    variants = ["default", "roll off", "slide off", "twist off", "friction off", "damping off",
-                "skin 0.05", "skin 0.3", "skin 1.0", "nsq", "sort off", "newton off",
-                "neigh every 1 check no", "mpi 2 ranks", "omp 2 threads"]
+    if variants:
+        bad = [v for v in variants if v not in COST_VARIANTS]
+        if bad:
+            raise SystemExit(f"bench_accuracy costs: --cost-variants {bad} unknown; allowed: "
+                             f"{', '.join(COST_VARIANTS)}")
+        variants = ["default"] + [v for v in variants if v != "default"]
+    else:
+        variants = COST_VARIANTS
     with tempfile.TemporaryDirectory() as tmp:
         sp = {"aggregates": [{"builder": "bpca", "params": {"n": n, "seed": 11}},
                              {"builder": "bpca", "params": {"n": n, "seed": 12}}],
@@ -399,7 +411,7 @@ def part_costs(ndts_unused, quick):
                          "reference": base / steps, "rel_error": med / base, "wall_s": med,
                          "note": v})
             log(f"  {v:26s} {med / steps:10.3e} {med / base:10.3f}")
-    return write_csv("costs", rows), rows
+    return write_csv(f"costs{tag}", rows), rows
 
 
 # ------------------------------------------------------------------ plots and table
@@ -414,7 +426,7 @@ def plot_and_table(agg_tag=""):
     rows = []
     for p in sorted(OUT.glob("accuracy_*.csv")):
         # per-collision files and the other aggregate sweeps are not in the plot
-        if p.name == "accuracy_costs.csv" or (p.name.startswith("accuracy_aggregate")
+        if p.name.startswith("accuracy_costs") or (p.name.startswith("accuracy_aggregate")
                                               and p.name != f"accuracy_aggregate{agg_tag}.csv"):
             continue
         with open(p) as fh:
@@ -557,6 +569,10 @@ def main():
     g.add_argument("--agg-settle", type=float, help="settle time in T")
     g.add_argument("--agg-tag", default="", help="suffix of the output file names")
     g.add_argument("--no-plot", action="store_true", help="skip plot/table")
+    c = ap.add_argument_group("costs part only")
+    c.add_argument("--cost-variants", type=lambda s: [x.strip() for x in s.split(",")],
+                   help="comma list of variants (default: all, see COST_VARIANTS)")
+    c.add_argument("--cost-tag", default="", help="suffix of the costs CSV name")
     g.add_argument("--runs", nargs="+", help="aggtable: per-collision CSVs to tabulate")
     g.add_argument("--out", help="aggtable: the Markdown file to write")
     args = ap.parse_args()
@@ -588,6 +604,8 @@ def main():
             _, rows = part_restitution(ndts, args.quick, thresholds)
         elif p == "aggregate":
             _, rows = part_aggregate(ndts, args.quick, agg_opts)
+        elif p == "costs":
+            _, rows = part_costs(ndts, args.quick, args.cost_variants, args.cost_tag)
         else:
             _, rows = PARTS[p](ndts, args.quick)
         if p == "threshold":
