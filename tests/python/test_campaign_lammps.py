@@ -62,6 +62,7 @@ def test_geometric_miss_needs_no_lammps(tmp_path):
     # b = R_out,1 + R_out,2: the bounding spheres graze, monomers never meet
     assert r["miss"] is True and r["extra"]["stop"] == "geometric miss"
     assert sorted(r["fragment_sizes"]) == [20, 20]
+    assert r["extra"]["code"]["plugin_sha256"], r["extra"]
 
 
 def test_end_to_end_tiny_campaign(tmp_path):
@@ -74,6 +75,7 @@ def test_end_to_end_tiny_campaign(tmp_path):
     for r in recs:
         assert r.N1 == r.N2 == 20 and sum(r.fragment_sizes) == 40
         assert r.extra["stop"] == "settled" and r.settled, r.extra
+        assert r.extra["code"]["git_commit"] and r.extra["code"]["plugin_sha256"], r.extra
         assert not r.miss, "b/bmax = 0.1 of two 20-monomer BPCA must hit"
         assert r.dissipated["breaking"] >= 0 and r.dissipated["damping"] > 0
         assert 0 < r.extra["time_s"] < r.extra["criterion"]["max_time"]

@@ -281,3 +281,27 @@ def test_geometric_miss_fractions_from_the_placement():
     # head-on always meets; at b = 0.95 b_max the tree-like pair of seeds 0, 1 misses (as the
     # slice's run did, docs/recipe-study.md)
     assert fr == {0.155: {0.0: 0.0, 0.95: 1.0}}
+
+
+def test_code_versions_are_recorded_and_counted(tmp_path):
+    """The runner's records name the code that made them (plugin.code_version: this checkout's
+    commit and the loaded plugin's hash); the study's cost table counts them per cell and
+    records without one are counted as 'unrecorded', so a grid of mixed versions says so."""
+    import subprocess
+
+    from dustagg.analysis.recipe_study import code_versions, study_cost
+    from dustagg.plugin import code_version, plugin_file
+
+    v = code_version()
+    head = subprocess.run(["git", "-C", str(plugin_file().parent), "rev-parse", "HEAD"],
+                          capture_output=True, text=True).stdout.strip() or None
+    assert v["git_commit"] == head
+    assert v["plugin_sha256"] is not None and len(v["plugin_sha256"]) == 16
+    recs, index = _study()
+    a = CollisionRecord.from_dict({**recs[0].to_dict(), "extra": {
+        **recs[0].extra, "code": {**v, "git_commit": "0123456789abcdef", "git_dirty": True}}})
+    counts = code_versions([a] + recs[1:])
+    assert counts == {"unrecorded": 5, f"0123456789+dirty/{v['plugin_sha256']}": 1}
+    cost = study_cost([a] + recs[1:], index)
+    assert sum(sum(c["code"].values()) for c in cost) == 6
+    assert [c["code"] for c in cost if c["energy"] == 0.229][0]["unrecorded"] == 3

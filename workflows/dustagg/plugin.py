@@ -142,3 +142,40 @@ def new_lammps(args=None, comm=None, screen=False, log=None):
     if not lmp.has_style("pair", "jkr/dt"):
         lmp.command(f"plugin load {plugin_file()}")
     return lmp
+
+
+_CODE_VERSION: dict | None = None
+
+
+def code_version() -> dict:
+    """What code produced a result, for the records: the package version, the git commit of
+    the source tree (``None`` outside a git checkout) and whether it had uncommitted changes,
+    and the SHA-256 (first 16 hex digits) of the plugin library actually loaded, which
+    identifies the compiled physics even where the tree's state is unknown. Computed once per
+    process."""
+    global _CODE_VERSION
+    if _CODE_VERSION is None:
+        import hashlib
+        import subprocess
+
+        from . import __version__
+
+        src = Path(__file__).resolve().parent
+        commit, dirty = None, None
+        try:
+            commit = subprocess.run(["git", "-C", str(src), "rev-parse", "HEAD"],
+                                    capture_output=True, text=True, timeout=10,
+                                    check=True).stdout.strip() or None
+            status = subprocess.run(["git", "-C", str(src), "status", "--porcelain",
+                                     "--untracked-files=no"], capture_output=True, text=True,
+                                    timeout=10, check=True).stdout
+            dirty = bool(status.strip())
+        except (OSError, subprocess.SubprocessError):
+            pass
+        try:
+            digest = hashlib.sha256(plugin_file().read_bytes()).hexdigest()[:16]
+        except (OSError, LammpsVersionError):
+            digest = None
+        _CODE_VERSION = {"package": __version__, "git_commit": commit, "git_dirty": dirty,
+                         "plugin_sha256": digest}
+    return dict(_CODE_VERSION)

@@ -399,8 +399,26 @@ def study_cost(records: Sequence[CollisionRecord], index: Mapping[str, dict]) ->
                     "N": recs[0].N, "dv": float(np.mean([r.dv for r in recs])),
                     "wall_s_mean": float(wall.mean()), "wall_s_max": float(wall.max()),
                     "wall_s_sum": float(wall.sum()), "steps_mean": float(steps.mean()),
-                    "steps_max": float(steps.max()), "stops": _stop_counts(recs)["stops"]})
+                    "steps_max": float(steps.max()), "stops": _stop_counts(recs)["stops"],
+                    "code": code_versions(recs)})
     return out
+
+
+def code_versions(records: Sequence[CollisionRecord]) -> dict:
+    """How many of ``records`` each code version produced: keys ``<git commit[:10]>[+dirty]
+    /<plugin sha256>`` from ``extra.code`` (``dustagg.plugin.code_version``), ``"unrecorded"``
+    for records written before the runner recorded it. A study whose cells mix versions
+    says so in ``cost.csv`` and ``tables.json``."""
+    counts: dict[str, int] = {}
+    for r in records:
+        c = r.extra.get("code")
+        if not c:
+            key = "unrecorded"
+        else:
+            key = (f"{(c.get('git_commit') or 'no-git')[:10]}{'+dirty' if c.get('git_dirty') else ''}"
+                   f"/{c.get('plugin_sha256') or 'no-plugin'}")
+        counts[key] = counts.get(key, 0) + 1
+    return dict(sorted(counts.items()))
 
 
 def study_recipe(tables: dict, study: str = "pd09-global"):
@@ -537,11 +555,16 @@ def write_study_report(sources: Sequence, out, include_capped: bool = False,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     tables["cost"] = study_cost(records, index)
+    tables["code_versions"] = code_versions(records)
+    if len(tables["code_versions"]) > 1:
+        print(f"recipe-study tables: the records come from {len(tables['code_versions'])} code "
+              f"versions: {tables['code_versions']}")
     files = {"tables": str(atomic_write_json(out / "tables.json", json_safe(tables)))}
     files["cost"] = str(atomic_write_text(out / "cost.csv", _csv(
-        [{**c, "stops": json.dumps(c["stops"])} for c in tables["cost"]],
+        [{**c, "stops": json.dumps(c["stops"]), "code": json.dumps(c["code"])}
+         for c in tables["cost"]],
         ["study", "family", "energy", "N", "dv", "n_collisions", "wall_s_mean", "wall_s_max",
-         "wall_s_sum", "steps_mean", "steps_max", "stops"])))
+         "wall_s_sum", "steps_mean", "steps_max", "stops", "code"])))
     keys = ["study", "family", "phi_sigma_ini", "energy", "energy_axis", "E_over_N_Ebr",
             "E_over_N_Eroll", "E_over_Nmu_Ebr"]
     qk = [x for q in TABLE_QUANTITIES for x in (q, f"{q}_err")]

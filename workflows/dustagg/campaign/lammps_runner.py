@@ -66,6 +66,7 @@ from ..analysis.readers import read_atom_frame
 from ..atomic import atomic_write_json, atomic_write_text
 from ..decks import deck_path
 from ..materials import get_material
+from ..plugin import code_version
 from .statepoint import StatePointError
 
 __all__ = ["RunnerError", "StopCriterion", "LammpsRunner", "LocalEngine", "MpirunEngine",
@@ -858,7 +859,7 @@ class LammpsRunner:
                  "structure_change": state.get("structure_change"),
                  "removed": {"fragments": len(removed_frags), "monomers": n_removed,
                              "list": removed_frags},
-                 "energy_budget": budget,
+                 "energy_budget": budget, "code": code_version(),
                  "elastic_final": dict(zip(("normal", "rolling", "sliding", "twisting"),
                                            map(float, e[:4]))),
                  "setup": summary}
@@ -881,7 +882,8 @@ class LammpsRunner:
             setup.ids(), pairs, masses=setup.masses, positions=setup.positions,
             radii=setup.radii)
         extra = {"stop": "geometric miss", "settled": True, "steps": 0, "time_s": 0.0,
-                 "engine": "none", "wall_s": time.monotonic() - t_wall, "setup": summary}
+                 "engine": "none", "wall_s": time.monotonic() - t_wall, "setup": summary,
+                 "code": code_version()}
         return record_from_fragments(frag, miss=True, dissipated={c: 0.0 for c in (
             "breaking", "asperity", "damping", "rolling", "sliding", "twisting")}, extra=extra,
             **base)
