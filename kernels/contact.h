@@ -52,7 +52,7 @@ struct Energy {
 
 // friction.h works on the same record and reports its energies in the order of Energy.
 static_assert(int(Record::NI) == int(friction::NI) && int(Record::NJ) == int(friction::NJ) &&
-                  int(Record::PHI) == int(friction::PHI),
+                  int(Record::PHI) == int(friction::PHI) && int(Record::UT) == int(friction::UT),
               "friction.h and Record disagree on the contact-pointer offsets");
 static_assert(Energy::ROLL + friction::SLIDE == Energy::SLIDE &&
                   Energy::ROLL + friction::TWIST == Energy::TWIST &&
@@ -329,8 +329,7 @@ DUSTAGG_ALWAYS_INLINE void add_friction(const friction::Result &fr, double *rec,
   }
   for (int c = 0; c < friction::NCHANNEL; ++c) {
     res.e[Energy::ROLL + c] = fr.u[c];
-    res.e[Energy::D_ROLL + c] += fr.dissipated[c];
-    rec[Record::UT + c] = fr.u[c];
+    res.e[Energy::D_ROLL + c] += fr.dissipated[c]; // rec[UT] written by evaluate_wall
   }
 }
 
@@ -357,8 +356,7 @@ DUSTAGG_ALWAYS_INLINE int evaluate_pair_friction(const friction::Params &p, Stat
   double *u = res.e + Energy::ROLL;
   const int events = friction::pair_step(p, rec, nc, res.d, g.ri, g.rj, rec[Record::A], res.f,
                                          res.ti, res.tj, u, res.e + Energy::D_ROLL);
-  for (int c = 0; c < friction::NCHANNEL; ++c) rec[Record::UT + c] = u[c];
-  return events;
+  return events; // pair_step() wrote u into rec[Record::UT]
 }
 
 // Grain-wall contact. xw: grain centre in the wall's frame (lab position minus the wall's

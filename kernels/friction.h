@@ -10,6 +10,7 @@
 //   rec[NJ..NJ+2]  pair: contact pointer n_j of grain j, unit vector in the lab frame
 //                  wall: anchor A of the contact point, a position in the wall's frame
 //   rec[PHI]       twisting angle phi
+//   rec[UT..UT+2]  the springs' elastic energies at the last evaluation (written by it)
 // Grain-grain records are in canonical orientation (i = lower atom ID). A host that sees the
 // contact from the other atom swaps the roles of i and j (n_i <-> n_j, n_c -> -n_c); it never
 // negates a pointer. phi = int (w_i - w_j).n_c dt is invariant under that swap.
@@ -19,8 +20,9 @@
 //   every step:    rotate_pair() / rotate_wall()       once per time step, never in setup()
 //                  evaluate_pair() / evaluate_wall()   forces, torques, inelastic update
 //   on breaking:   nothing here: each evaluation leaves the springs' energy in the record
-//                  (Record::UT, contact.h), and book_break() (contact.h) moves it into the
-//                  dissipation channels however the end of the contact is found
+//                  (rec[UT..UT+2] = Record::UT, contact.h; the next inelastic event's loss
+//                  needs it too, event_loss()), and book_break() (contact.h) moves it into
+//                  the dissipation channels however the end of the contact is found
 #pragma once
 
 #include "jkr.h"
@@ -50,8 +52,10 @@ static constexpr double PI = jkr::PI;
 // energy the tolerance leaves in a spring is at most 1e-10 of 1/2 k crit^2 and is not lost.
 static constexpr double TRIGGER_TOL = 1e-10;
 
-// Offsets in the per-contact record (must equal dustagg::Record::NI, NJ, PHI of contact.h).
-enum : int { NI = 0, NJ = 3, PHI = 6 };
+// Offsets in the per-contact record (must equal dustagg::Record::NI, NJ, PHI, UT of
+// contact.h). rec[UT + channel] holds the springs' energies of the previous evaluation (the
+// host writes them after every evaluation), which the loss of an inelastic event needs.
+enum : int { NI = 0, NJ = 3, PHI = 6, UT = 11 };
 
 // Energy channels of friction::Result::u / ::dissipated. They are in the order of
 // dustagg::Energy (ROLL, SLIDE, TWIST and D_ROLL, D_SLIDE, D_TWIST are consecutive there), so
@@ -258,6 +262,7 @@ inline void init_pair(double *rec, const double *nc)
     rec[NJ + k] = nc[k];
   }
   rec[PHI] = 0.0;
+  rec[UT] = rec[UT + 1] = rec[UT + 2] = 0.0;
 }
 
 // Wall: n_i = -n_w; the anchor is the grain's contact point x - r_i n_w, with x the grain
@@ -270,6 +275,7 @@ inline void init_wall(double *rec, const double *x, const double *nw, double ri)
     rec[NJ + k] = x[k] - ri * nw[k];
   }
   rec[PHI] = 0.0;
+  rec[UT] = rec[UT + 1] = rec[UT + 2] = 0.0;
 }
 
 // ---- pointer rotation -------------------------------------------------------------------
@@ -581,28 +587,50 @@ inline void energy_wall(const Params &p, const double *rec, const double *x, con
   energies(p, springs(p, a), wall_displacements(rec, x, nw, ri), u);
 }
 
-// After an inelastic update left displacements `s`: the exact drop of the rolling + sliding
-// elastic energy goes to `channel` (a sliding update changes xi at second order, a rolling
-// update leaves zeta unchanged, so both terms belong to the event), u is updated.
+// The loss of an inelastic event of one spring, consistent with the integrator. The spring
+// had energy u_prev = k x_o^2/2 at the previous evaluation (after that step's update), the
+// drift took it to the trial u_trial = k x_t^2/2 beyond its limit, and the update leaves
+// u_after = k x_c^2/2 (x_c = the limit). The drop u_trial - u_after is not what the grains
+// lost: velocity Verlet moved them through the step with the mean of the spring's forces at
+// the two evaluations, k (x_o + x_c)/2, so the work they did on the spring is
+// k (x_o + x_c)(x_t - x_o)/2, of which u_after - u_prev is stored; the rest,
+//   D = k (x_o + x_c)(x_t - x_c)/2 = (sqrt(u_trial) - sqrt(u_after)) (sqrt(u_prev) + sqrt(u_after)),
+// is the loss (exact for a displacement that keeps its direction over the step; a direction
+// that turns by an angle theta changes it at order theta^2). Booking the drop instead
+// overstates every event by k (x_t - x_c)(x_t - x_o)/2, a first-order error in dt that does
+// not average out: a contact sliding at its limit with speed v books an extra k (v dt)^2/2
+// per step, i.e. the run appears to gain energy (issue 16: +1.4e-2 of the impact energy in
+// an energetic 2 x 200 collision at dt = deltac/v). As dt -> 0 the two agree.
+inline double event_loss(double u_prev, double u_trial, double u_after)
+{
+  return (std::sqrt(u_trial) - std::sqrt(u_after)) * (std::sqrt(u_prev) + std::sqrt(u_after));
+}
+
+// After an inelastic update left displacements `s`: the loss of the spring of `channel`
+// (event_loss, with its energy u_prev of the previous evaluation) plus the change of the other
+// tangential spring (a sliding update changes xi at second order, a rolling update leaves
+// zeta unchanged) go to `channel`; u is updated.
 inline void book_event(const Params &p, const Springs &k, const Displacements &s, int channel,
-                       int event, double *u, Result &r)
+                       int event, const double *u_prev, double *u, Result &r)
 {
   double un[NCHANNEL];
   energies(p, k, s, un);
-  r.dissipated[channel] += (u[ROLL] - un[ROLL]) + (u[SLIDE] - un[SLIDE]);
+  const int other = channel == SLIDE ? ROLL : SLIDE;
+  r.dissipated[channel] +=
+      event_loss(u_prev[channel], u[channel], un[channel]) + (u[other] - un[other]);
   u[SLIDE] = un[SLIDE];
   u[ROLL] = un[ROLL];
   r.events |= event;
 }
 
-// Twisting limit and its booking (pair and wall alike).
+// Twisting limit and its booking (pair and wall alike; event_loss).
 inline void twist_event(const Springs &k, double *rec, Displacements &s, double *u, Result &r)
 {
   if (!(std::fabs(s.phi) > k.phi_crit * (1.0 + TRIGGER_TOL))) return;
   twist_limit(rec, k.phi_crit);
   s.phi = rec[PHI];
   const double un = 0.5 * k.kt * s.phi * s.phi;
-  r.dissipated[TWIST] += u[TWIST] - un;
+  r.dissipated[TWIST] += event_loss(rec[UT + TWIST], u[TWIST], un);
   u[TWIST] = un;
   r.events |= EVENT_TWIST;
 }
@@ -621,13 +649,13 @@ DUSTAGG_NOINLINE inline int pair_events(const Params &p, const Springs &k, doubl
   if (p.slide && dot(s.zeta, s.zeta) > k.zeta_crit * k.zeta_crit * (1.0 + TRIGGER_TOL)) {
     slide_pair(rec, nc, ri, rj, s, k.zeta_crit);
     s = pair_displacements(rec, nc, ri, rj, p.R);
-    book_event(p, k, s, SLIDE, EVENT_SLIDE, u, r);
+    book_event(p, k, s, SLIDE, EVENT_SLIDE, rec + UT, u, r);
   }
   // (2) rolling
   if (p.roll && dot(s.xi, s.xi) > k.xi_crit * k.xi_crit * (1.0 + TRIGGER_TOL)) {
     roll_pair(rec, nc, ri, rj, p.R, k.xi_crit);
     s = pair_displacements(rec, nc, ri, rj, p.R);
-    book_event(p, k, s, ROLL, EVENT_ROLL, u, r);
+    book_event(p, k, s, ROLL, EVENT_ROLL, rec + UT, u, r);
   }
   // (3) twisting
   if (p.twist) twist_event(k, rec, s, u, r);
@@ -660,6 +688,7 @@ DUSTAGG_ALWAYS_INLINE int pair_step(const Params &p, double *rec, const double *
 {
   if (!(p.roll || p.slide || p.twist)) {
     u[ROLL] = u[SLIDE] = u[TWIST] = 0.0;
+    rec[UT] = rec[UT + 1] = rec[UT + 2] = 0.0;
     return 0;
   }
   const Springs k = springs(p, a);
@@ -672,6 +701,7 @@ DUSTAGG_ALWAYS_INLINE int pair_step(const Params &p, double *rec, const double *
       (p.roll && dot(s.xi, s.xi) > k.xi_crit * k.xi_crit * (1.0 + TRIGGER_TOL)) ||
       (p.twist && std::fabs(s.phi) > k.phi_crit * (1.0 + TRIGGER_TOL)))
     events = pair_events(p, k, rec, nc, ri, rj, s, u, dis);
+  for (int c = 0; c < NCHANNEL; ++c) rec[UT + c] = u[c]; // the next event's u_prev
   // (4) forces and torques; the sliding and rolling torques share one cross product per
   // grain: M_i = -n_i x (r_i k_s zeta + k_r R xi), M_j = n_j x (r_j k_s zeta - k_r R xi)
   if (p.slide || p.roll) {
@@ -732,7 +762,10 @@ inline int evaluate_wall(const Params &p, double *rec, const double *x, const do
                          double ri, double a, Result &r)
 {
   clear(r);
-  if (!(p.roll || p.slide || p.twist)) return 0;
+  if (!(p.roll || p.slide || p.twist)) {
+    rec[UT] = rec[UT + 1] = rec[UT + 2] = 0.0;
+    return 0;
+  }
   const Springs k = springs(p, a);
   Displacements s = wall_displacements(rec, x, nw, ri);
   double u[NCHANNEL];
@@ -740,15 +773,15 @@ inline int evaluate_wall(const Params &p, double *rec, const double *x, const do
   if (p.slide && dot(s.zeta, s.zeta) > k.zeta_crit * k.zeta_crit * (1.0 + TRIGGER_TOL)) {
     slide_wall(rec, s, k.zeta_crit); // moves only A: xi unchanged
     s = wall_displacements(rec, x, nw, ri);
-    book_event(p, k, s, SLIDE, EVENT_SLIDE, u, r);
+    book_event(p, k, s, SLIDE, EVENT_SLIDE, rec + UT, u, r);
   }
   if (p.roll && dot(s.xi, s.xi) > k.xi_crit * k.xi_crit * (1.0 + TRIGGER_TOL)) {
     roll_wall(rec, nw, ri, k.xi_crit);
     s = wall_displacements(rec, x, nw, ri);
-    book_event(p, k, s, ROLL, EVENT_ROLL, u, r);
+    book_event(p, k, s, ROLL, EVENT_ROLL, rec + UT, u, r);
   }
   if (p.twist) twist_event(k, rec, s, u, r);
-  for (int c = 0; c < NCHANNEL; ++c) r.u[c] = u[c];
+  for (int c = 0; c < NCHANNEL; ++c) r.u[c] = rec[UT + c] = u[c];
   const double *ni = rec + NI;
   double c[3];
   if (p.slide) {

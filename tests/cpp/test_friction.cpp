@@ -10,12 +10,23 @@
 
 #include <cmath>
 #include <iomanip>
+#include <iostream>
 #include <random>
 #include <sstream>
 #include <string>
 
 using namespace dustagg;
 namespace fr = dustagg::friction;
+constexpr int NREC = fr::UT + 3; // pointers, phi and the springs' energies (Record::SIZE has more)
+
+// A record set up by hand as if the previous evaluation had seen it (rec[UT] = its springs'
+// energies): an inelastic event found now then books the exact energy drop (event_loss with
+// u_prev = u_trial), the static limit of the integrator-consistent loss.
+static void seen(const fr::Params &p, double *rec, const double *nc, double ri, double rj,
+                 double a)
+{
+  fr::energy_pair(p, rec, nc, ri, rj, a, rec + fr::UT);
+}
 
 namespace {
 
@@ -116,7 +127,7 @@ void tangential(const double *v, const double *e, double *t)
 
 struct PairState {
   double xi[3], xj[3];
-  double rec[7];
+  double rec[NREC] = {};
   double nc[3], d;
 };
 
@@ -201,7 +212,7 @@ TEST(FrictionParams, StiffnessScalingWithContactRadius)
   EXPECT_TRUE(close_rel("xi_crit fixed", p.xi_crit, k2.xi_crit, 0.0));
 
   // through evaluate_pair: the sliding energy of a fixed zeta doubles at a = 2 a0
-  double nc[3] = {0, 0, 1}, z[3] = {0.3 * p.zeta_crit, 0, 0}, x[3] = {0, 0, 0}, rec[7];
+  double nc[3] = {0, 0, 1}, z[3] = {0.3 * p.zeta_crit, 0, 0}, x[3] = {0, 0, 0}, rec[NREC] = {};
   make_record(nc, s.ri, s.rj, z, x, 0.0, rec);
   fr::Result r1, r2;
   fr::evaluate_pair(p, rec, nc, s.ri + s.rj, s.ri, s.rj, a0, r1);
@@ -245,7 +256,7 @@ namespace {
 double pair_energy(const fr::Params &p, const Silica &s, const double *xi, const double *xj,
                    const double *rec)
 {
-  double nc[3], d, r[7];
+  double nc[3], d, r[NREC] = {};
   geometry(xi, xj, nc, d);
   for (int k = 0; k < 7; ++k) r[k] = rec[k];
   fr::Result res;
@@ -262,7 +273,7 @@ void check_gradient(const fr::Options &o, const char *label)
   for (int trial = 0; trial < 5; ++trial) {
     PairState st = random_state(s, p, gen, 0.6);
     fr::Result res;
-    double rec[7];
+    double rec[NREC] = {};
     for (int k = 0; k < 7; ++k) rec[k] = st.rec[k];
     fr::evaluate_pair(p, rec, st.nc, st.d, s.ri, s.rj, s.scales().a0, res);
     const double fscale = p.ks * p.zeta_crit;
@@ -280,7 +291,7 @@ void check_gradient(const fr::Options &o, const char *label)
                         fnum, res.f[k], 1e-6 * fscale));
       // rotations of i and of j by +-eps about axis k, through the kernel's own rotation
       for (int g = 0; g < 2; ++g) {
-        double up[7], um[7];
+        double up[NREC] = {}, um[NREC] = {};
         for (int m = 0; m < 7; ++m) up[m] = um[m] = st.rec[m];
         double w[3] = {0, 0, 0};
         const double zero[3] = {0, 0, 0};
@@ -330,7 +341,7 @@ TEST(FrictionElastic, SwitchedOffDofHasNoEffect)
   Silica s;
   const fr::Params p = s.params(only(s.options(), false, true, false)); // sliding only
   double nc[3] = {0, 0, 1}, z[3] = {0.2 * p.zeta_crit, 0, 0}, x[3] = {0, 3.0 * p.xi_crit, 0};
-  double rec[7], rec0[7];
+  double rec[NREC] = {}, rec0[NREC] = {};
   make_record(nc, s.ri, s.rj, z, x, 5.0 * p.phi_crit, rec);
   for (int k = 0; k < 7; ++k) rec0[k] = rec[k];
   fr::Result r;
@@ -360,10 +371,11 @@ struct TwoGrains {
   double x[2][3] = {{0, 0, 0}, {0, 0, 0}}, v[2][3] = {{0, 0, 0}, {0, 0, 0}};
   double w[2][3] = {{0, 0, 0}, {0, 0, 0}};
   double m[2], I[2], r[2];
-  double rec[7];
+  double rec[NREC] = {};
   double nc[3], d;
   fr::Result res;
   int events = 0;
+  double dissipated = 0.0; // sum of the evaluations' losses
 
   explicit TwoGrains(const fr::Options &o) : p(s.params(o))
   {
@@ -382,6 +394,7 @@ struct TwoGrains {
   {
     geometry(x[0], x[1], nc, d);
     events |= fr::evaluate_pair(p, rec, nc, d, r[0], r[1], s.scales().a0, res);
+    dissipated += total(res.dissipated);
   }
   void kick(double h)
   {
@@ -518,6 +531,64 @@ TEST(FrictionVerlet, AllDofsCoupledConserveEnergy)
   EXPECT_LT(emax, 3e-4) << "coupled oscillation: relative energy deviation " << emax;
 }
 
+// Beyond critical under velocity Verlet: the losses of the inelastic events are the work the
+// integrator's forces did (friction::event_loss), so kinetic + stored + dissipated energy
+// stays the starting energy to second order in dt. Booking the springs' energy drop instead
+// (the scheme before issue 16) gains k (x_t - x_c)(x_t - x_o)/2 per event, first order in dt:
+// the closure would halve, not quarter, with dt.
+namespace {
+
+double inelastic_closure(const fr::Options &o, double amplitude, int steps_per_period,
+                         int *events_out)
+{
+  TwoGrains t(o);
+  const double mu = t.m[0] * t.m[1] / (t.m[0] + t.m[1]);
+  const double omega = std::sqrt(
+      t.p.ks * (1.0 / mu + t.r[0] * t.r[0] / t.I[0] + t.r[1] * t.r[1] / t.I[1]));
+  const double omega_r = std::sqrt(t.p.kr * t.p.R * t.p.R * (1.0 / t.I[0] + 1.0 / t.I[1]));
+  const double omega_t = std::sqrt(t.p.kt * (1.0 / t.I[0] + 1.0 / t.I[1]));
+  // `amplitude` times the critical amplitude of each mode: sliding, rolling and twisting run
+  // into their limits, slide or roll at them and oscillate back, again and again
+  t.v[0][1] = amplitude * t.p.zeta_crit * omega;
+  t.v[0][0] = -0.7 * amplitude * t.p.zeta_crit * omega; // a sliding direction that turns
+  t.w[0][0] = amplitude * t.p.xi_crit * omega_r / t.p.R;
+  t.w[0][2] = amplitude * t.p.phi_crit * omega_t;
+  t.forces();
+  const double e0 = t.energy();
+  const double dt = 2.0 * PI / omega / steps_per_period;
+  double worst = 0.0;
+  for (int n = 0; n < 8 * steps_per_period; ++n) {
+    t.step(dt);
+    worst = std::max(worst, std::fabs(t.energy() + t.dissipated - e0) / e0);
+  }
+  EXPECT_GT(t.dissipated, 0.05 * e0) << "the inelastic events must matter";
+  *events_out = t.events;
+  return worst;
+}
+
+} // namespace
+
+TEST(FrictionVerlet, InelasticEventsCloseTheBudgetToSecondOrder)
+{
+  for (const char *dofs : {"slide", "all"}) {
+    const bool all = std::string(dofs) == "all";
+    const fr::Options o = all ? Silica().options() : only(Silica().options(), false, true, false);
+    double c[3];
+    int ev = 0;
+    const int spp[3] = {25, 50, 100};
+    for (int k = 0; k < 3; ++k) c[k] = inelastic_closure(o, 6.0, spp[k], &ev);
+    EXPECT_TRUE(ev & fr::EVENT_SLIDE) << dofs << ": no sliding event";
+    if (all) EXPECT_EQ(ev, fr::EVENT_SLIDE | fr::EVENT_ROLL | fr::EVENT_TWIST) << dofs;
+    // second order: 4x per halving (the first-order scheme gave 2x); with the VV shadow
+    // energy's own oscillation (~(omega dt)^2/8) the ratio is 3.3-4.5 here
+    std::cout << dofs << ": closures at T/25, T/50, T/100: " << c[0] << " " << c[1] << " "
+              << c[2] << "\n";
+    EXPECT_GT(c[0] / c[1], 3.0) << dofs << ": closures " << c[0] << " " << c[1] << " " << c[2];
+    EXPECT_GT(c[1] / c[2], 3.0) << dofs << ": closures " << c[0] << " " << c[1] << " " << c[2];
+    EXPECT_LT(c[2], 2e-3) << dofs << ": closure at T/100";
+  }
+}
+
 // ---- beyond critical: plateau, critical length after the update, dissipation -----------------
 
 namespace {
@@ -562,7 +633,7 @@ TEST(FrictionInelastic, RollingPlateauCriticalLengthAndDissipation)
   Silica s;
   const fr::Params p = s.params(); // all dofs on: rolling must not cause sliding
   const double nc[3] = {0, 0, 1}, d = s.ri + s.rj - s.scales().delta0;
-  double rec[7];
+  double rec[NREC] = {};
   fr::init_pair(rec, nc);
   // pure rolling about e_x: d zeta/dt = 0, i.e. the tangential part of
   // r_i w_i x n_i - r_j w_j x n_j vanishes: w_j,x = w_i,x (r_i n_i.n_c)/(r_j n_j.n_c)
@@ -606,7 +677,7 @@ TEST(FrictionInelastic, SlidingPlateauCriticalLengthAndDissipation)
   Silica s;
   const fr::Params p = s.params();
   const double nc[3] = {0, 0, 1}, d = s.ri + s.rj - s.scales().delta0;
-  double rec[7];
+  double rec[NREC] = {};
   fr::init_pair(rec, nc);
   // pure sliding: th_i = th_j (xi unchanged), zeta = (r_i + r_j) th
   const double dist = 20.0 * p.zeta_crit;
@@ -637,7 +708,7 @@ TEST(FrictionInelastic, TwistingPlateauAndDissipationInBothDirections)
   const fr::Params p = s.params();
   const double nc[3] = {0, 0, 1}, d = s.ri + s.rj;
   for (double sign : {1.0, -1.0}) {
-    double rec[7];
+    double rec[NREC] = {};
     fr::init_pair(rec, nc);
     const double total_angle = 4.0 * p.phi_crit;
     const int n = 4000;
@@ -657,7 +728,7 @@ TEST(FrictionInelastic, TwistingPlateauAndDissipationInBothDirections)
     EXPECT_FALSE(pr.events & (fr::EVENT_ROLL | fr::EVENT_SLIDE)) << "twisting rolled/slid" << dir;
   }
   // reversal: +3 phi_c, then -6 phi_c: elastic over 2 phi_c, plastic over 4 phi_c more
-  double rec[7];
+  double rec[NREC] = {};
   fr::init_pair(rec, nc);
   const int n = 6000;
   const double w1[3] = {0, 0, 3.0 * p.phi_crit / n}, w2[3] = {0, 0, -6.0 * p.phi_crit / n};
@@ -669,13 +740,25 @@ TEST(FrictionInelastic, TwistingPlateauAndDissipationInBothDirections)
                         6.0 * p.kt * p.phi_crit * p.phi_crit,
                         a.dissipated[fr::TWIST] + b.dissipated[fr::TWIST], 0.02));
   // a single event: the exact energy drop
+  // (the previous evaluation saw this state: the exact drop, 2 - 1/2)
   fr::init_pair(rec, nc);
   rec[fr::PHI] = -2.0 * p.phi_crit;
+  seen(p, rec, nc, s.ri, s.rj, s.scales().a0);
   fr::Result r;
   fr::evaluate_pair(p, rec, nc, d, s.ri, s.rj, s.scales().a0, r);
   EXPECT_TRUE(close("phi clamped from -2 phi_c", -p.phi_crit, rec[fr::PHI], 0.0));
   EXPECT_TRUE(close_rel("energy of one twisting event", 1.5 * p.kt * p.phi_crit * p.phi_crit,
                         r.dissipated[fr::TWIST], 1e-14));
+  // one step from rest (u_prev = 0) to -2 phi_c: the torque went 0 -> k_t phi_c, the grains
+  // did k_t phi_c (2 phi_c)/2 of work, 1/2 k_t phi_c^2 of it is stored: the loss is
+  // 1/2 k_t phi_c^2 (event_loss), not the drop 3/2 k_t phi_c^2 of the old booking
+  fr::init_pair(rec, nc);
+  rec[fr::PHI] = -2.0 * p.phi_crit;
+  fr::evaluate_pair(p, rec, nc, d, s.ri, s.rj, s.scales().a0, r);
+  EXPECT_TRUE(close_rel("loss of a twisting event one step from rest",
+                        0.5 * p.kt * p.phi_crit * p.phi_crit, r.dissipated[fr::TWIST], 1e-14));
+  EXPECT_TRUE(close_rel("the record keeps the springs' energies for the next event",
+                        0.5 * p.kt * p.phi_crit * p.phi_crit, rec[fr::UT + fr::TWIST], 1e-14));
 }
 
 TEST(FrictionInelastic, EventDissipationIsExactEnergyDrop)
@@ -687,6 +770,11 @@ TEST(FrictionInelastic, EventDissipationIsExactEnergyDrop)
     PairState st = random_state(s, p, gen, 1.0 + 0.1 * trial); // beyond critical
     double u0[3], u1[3];
     fr::energy_pair(p, st.rec, st.nc, s.ri, s.rj, s.scales().a0, u0);
+    // the previous evaluation saw this state (no motion since): each event's loss is the
+    // exact drop of its spring (event_loss with u_prev = u_trial); the rolling event, which
+    // follows the sliding one, starts from the energy the slide left (changed at second
+    // order), so the sum is the total drop to that order (1e-7 here), not to round-off
+    for (int c = 0; c < 3; ++c) st.rec[fr::UT + c] = u0[c];
     fr::Result r;
     const int ev = fr::evaluate_pair(p, st.rec, st.nc, st.d, s.ri, s.rj, s.scales().a0, r);
     fr::energy_pair(p, st.rec, st.nc, s.ri, s.rj, s.scales().a0, u1);
@@ -695,7 +783,10 @@ TEST(FrictionInelastic, EventDissipationIsExactEnergyDrop)
     }
     EXPECT_TRUE(close_rel("energy before = stored after + dissipated (trial " +
                               std::to_string(trial) + ")",
-                          total(u0), total(u1) + total(r.dissipated), 1e-12));
+                          total(u0), total(u1) + total(r.dissipated), 1e-7));
+    EXPECT_TRUE(close_rel("twisting loss = its exact drop (trial " + std::to_string(trial) +
+                              ")", u0[fr::TWIST] - u1[fr::TWIST], r.dissipated[fr::TWIST],
+                          1e-12));
     for (int c = 0; c < 3; ++c)
       EXPECT_TRUE(close_rel("returned elastic energy channel " + std::to_string(c), u1[c],
                             r.u[c], 1e-14));
@@ -730,12 +821,13 @@ TEST(FrictionInelastic, UnequalRadiiRollingKeepsZetaSlidingKeepsXi)
   const double d = s.ri + s.rj;
   // rolling event: xi = 1.7 xi_c, zeta = 0.5 zeta_c (not parallel)
   {
-    double rec[7];
+    double rec[NREC] = {};
     for (int k = 0; k < 3; ++k) {
       z[k] = 0.5 * p.zeta_crit * gz[k];
       x[k] = 1.7 * p.xi_crit * gx[k];
     }
     make_record(nc, s.ri, s.rj, z, x, 0.0, rec);
+    seen(p, rec, nc, s.ri, s.rj, s.scales().a0);
     const fr::Displacements before = fr::pair_displacements(rec, nc, s.ri, s.rj, p.R);
     fr::Result r;
     EXPECT_EQ(fr::evaluate_pair(p, rec, nc, d, s.ri, s.rj, s.scales().a0, r), fr::EVENT_ROLL);
@@ -757,7 +849,7 @@ TEST(FrictionInelastic, UnequalRadiiRollingKeepsZetaSlidingKeepsXi)
   }
   // sliding event: zeta = 2.5 zeta_c, xi = 0.8 xi_c
   {
-    double rec[7];
+    double rec[NREC] = {};
     for (int k = 0; k < 3; ++k) {
       z[k] = 2.5 * p.zeta_crit * gz[k];
       x[k] = 0.8 * p.xi_crit * gx[k];
@@ -792,7 +884,7 @@ TEST(FrictionSymmetry, SwappingIAndJMirrorsForcesAndTorques)
   for (double frac : {0.5, 1.5}) { // elastic, and with all three events
     for (int trial = 0; trial < 5; ++trial) {
       PairState st = random_state(s, p, gen, frac);
-      double a[7], b[7], nb[3];
+      double a[NREC] = {}, b[NREC] = {}, nb[3];
       for (int k = 0; k < 7; ++k) a[k] = st.rec[k];
       for (int k = 0; k < 3; ++k) {
         b[fr::NI + k] = st.rec[fr::NJ + k]; // swap, never negate
@@ -878,7 +970,7 @@ struct WallSetup {
   double a0() const { return jkr::scales(s.mm.jkr, s.ri).a0; }
   double energy(const double *x, const double *rec) const
   {
-    double r[7];
+    double r[NREC] = {};
     for (int k = 0; k < 7; ++k) r[k] = rec[k];
     fr::Result res;
     EXPECT_EQ(fr::evaluate_wall(p, r, x, nw, s.ri, a0(), res), 0);
@@ -892,7 +984,7 @@ TEST(FrictionWall, ElasticForceAndTorqueAreMinusGradient)
 {
   WallSetup w(Silica().options());
   const double ri = w.s.ri;
-  double x[3] = {1e-6, -2e-6, ri - 1e-9}, rec[7];
+  double x[3] = {1e-6, -2e-6, ri - 1e-9}, rec[NREC] = {};
   fr::init_wall(rec, x, w.nw, ri);
   // tilt the pointer (rolling and twisting), then place the grain so that zeta is
   // (0.4, -0.3, 0) zeta_crit: an elastic state with all three displacements
@@ -902,7 +994,7 @@ TEST(FrictionWall, ElasticForceAndTorqueAreMinusGradient)
   x[0] += 0.4 * w.p.zeta_crit - s0.zeta[0];
   x[1] += -0.3 * w.p.zeta_crit - s0.zeta[1];
   fr::Result res;
-  double rc[7];
+  double rc[NREC] = {};
   for (int k = 0; k < 7; ++k) rc[k] = rec[k];
   EXPECT_EQ(fr::evaluate_wall(w.p, rc, x, w.nw, ri, w.a0(), res), 0);
   const double h = 1e-12, eps = 1e-5;
@@ -915,7 +1007,7 @@ TEST(FrictionWall, ElasticForceAndTorqueAreMinusGradient)
     const double fnum = -(w.energy(xp, rec) - w.energy(xm, rec)) / (2.0 * h);
     EXPECT_TRUE(close("wall: force, -dU/dx component " + std::to_string(k), fnum, res.f[k],
                       1e-6 * fscale));
-    double up[7], um[7], om[3] = {0, 0, 0};
+    double up[NREC] = {}, um[NREC] = {}, om[3] = {0, 0, 0};
     for (int m = 0; m < 7; ++m) up[m] = um[m] = rec[m];
     om[k] = eps;
     fr::rotate_wall(w.p, up, w.nw, om, 1.0);
@@ -934,7 +1026,7 @@ TEST(FrictionWall, SlidingAlongAMovingWallPlateausAndDissipates)
   // wall moving at constant velocity vw; the grain is dragged at vg: in the wall's frame the
   // grain centre moves at vg - vw. The anchor is a point of the wall's frame.
   const double vw[3] = {3.0, -1.0, 0.0}, vg[3] = {3.0 + 1e-3, -1.0, 0.0};
-  double xlab[3] = {0, 0, ri - 1e-9}, xwall[3] = {5e-6, 0, 0}, x[3], rec[7];
+  double xlab[3] = {0, 0, ri - 1e-9}, xwall[3] = {5e-6, 0, 0}, x[3], rec[NREC] = {};
   for (int k = 0; k < 3; ++k) x[k] = xlab[k] - xwall[k];
   fr::init_wall(rec, x, w.nw, ri);
   const double dist = 20.0 * w.p.zeta_crit;
@@ -965,7 +1057,7 @@ TEST(FrictionWall, RollingWithoutSlipKeepsZetaAndDissipates)
 {
   WallSetup w(Silica().options());
   const double ri = w.s.ri;
-  double x[3] = {0, 0, ri - 1e-9}, rec[7];
+  double x[3] = {0, 0, ri - 1e-9}, rec[NREC] = {};
   fr::init_wall(rec, x, w.nw, ri);
   // rolling without slip: v = -w x (r_i n_i) keeps the grain's contact point at rest on the
   // wall (v = r_i w x n_w to first order)
@@ -1002,7 +1094,7 @@ TEST(FrictionWall, TwistingLimitBothSigns)
 {
   WallSetup w(Silica().options());
   const double ri = w.s.ri;
-  double x[3] = {0, 0, ri}, rec[7];
+  double x[3] = {0, 0, ri}, rec[NREC] = {};
   for (double sign : {1.0, -1.0}) {
     fr::init_wall(rec, x, w.nw, ri);
     const double om[3] = {0, 0, sign * 3.0 * w.p.phi_crit};
@@ -1012,7 +1104,9 @@ TEST(FrictionWall, TwistingLimitBothSigns)
     EXPECT_TRUE(close("wall: phi after the limit", sign * w.p.phi_crit, rec[fr::PHI], 0.0));
     EXPECT_TRUE(close_rel("wall: twisting torque", -sign * w.p.kt * w.p.phi_crit, r.ti[2],
                           1e-14));
-    EXPECT_TRUE(close_rel("wall: twisting event energy", 4.0 * w.p.kt * w.p.phi_crit *
+    // from rest (u_prev = 0) to 3 phi_c in one step: torque 0 -> k_t phi_c, work
+    // 3/2 k_t phi_c^2, stored 1/2: loss k_t phi_c^2 (event_loss; the drop would be 4)
+    EXPECT_TRUE(close_rel("wall: twisting event energy", w.p.kt * w.p.phi_crit *
                           w.p.phi_crit, r.dissipated[fr::TWIST], 1e-12));
   }
 }

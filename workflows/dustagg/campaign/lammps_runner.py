@@ -111,6 +111,9 @@ NUMERICAL_DEFAULTS = {
                                # "paths": only the straight paths of the enclosing spheres
                                # (skips encounters: benchmarks/validate_stop.py)
     "adapt_dt": "on",        # vmax (the deltac/vmax cap) from the fastest approach per chunk
+    "impact_dt_fraction": 1.0,  # the cap is impact_dt_fraction * deltac/vmax (accuracy
+                             # studies of the impact phase; 1: a contact forms at most deltac
+                             # past touching)
     "accuracy": "outcome",   # "outcome": dt = period/ndt (T/50: every recorded outcome within
                              # 1 %, docs/accuracy.md); "strict": also at most fix rolling/dt's
                              # recommended dt T_s/50 (= T/115)
@@ -166,6 +169,10 @@ def numerical_parameters(sp: dict) -> dict:
     for key in ("newton", "friction", "remove", "adapt_dt"):
         if out[key] not in ("on", "off"):
             raise _bad(key, out[key], "must be 'on' or 'off'")
+    f = out["impact_dt_fraction"]
+    if isinstance(f, bool) or not isinstance(f, (int, float)) or not (0 < f <= 1):
+        raise _bad("impact_dt_fraction", f, "must be a number in (0, 1] (the step cap is this "
+                   "fraction of deltac/vmax)")
     h = out["horizon_crossings"]
     if isinstance(h, bool) or not isinstance(h, (int, float)) or not (0 < h <= 1000):
         raise _bad("horizon_crossings", h, "must be a number in (0, 1000] (crossing times "
@@ -555,7 +562,8 @@ class LammpsRunner:
             stem = chunks / f"{k:06d}"
             files = {s: Path(f"{stem}.{s}") for s in ("restart", "final.dump", "contacts.dump",
                                                        "energies", "log")}
-            vmax = state["vmax"] if num["adapt_dt"] == "on" else float(summary["dv"])
+            vmax = (state["vmax"] if num["adapt_dt"] == "on" else float(summary["dv"])) \
+                / float(num["impact_dt_fraction"])
             nsteps = max(1, int(round(crit.chunk_time / self.chunk_dt(ts, vmax))))
             variables = {**self.deck_variables(sp, num), "vmax": vmax,
                          "nsteps": nsteps, "every": nsteps, "contacts_end": "yes",
