@@ -670,7 +670,8 @@ DUSTAGG_NOINLINE inline int pair_events(const Params &p, const Springs &k, doubl
 //           only used with scale_with_a)
 // p must be built with R = r_i r_j/(r_i + r_j) of this pair (make_params(m, jkr::scales(m, R))).
 // Order: (1) sliding limit, (2) rolling limit (it leaves zeta exactly unchanged), (3) twisting
-// limit; each event's exact drop of the total elastic energy goes to its channel; (4) the
+// limit; each event's loss (event_loss: the integrator's work minus what stays stored) goes
+// to its channel; (4) the
 // forces and torques from the potentials at the updated state (doc 4):
 //   sliding:  F_i = -k_s ((r_i + r_j - zeta0.n_c)/d) zeta = k_s (Dn/d) zeta,
 //             M_i = -r_i k_s n_i x zeta,   M_j = +r_j k_s n_j x zeta
