@@ -106,6 +106,17 @@ class ContactStore {
     nseen += !s;
     s = 1;
   }
+  // mark() without the count of marked slots, for a loop on several threads (PairLoop::run):
+  // returns 1 when the slot was not marked yet; the caller adds the total by add_marks()
+  // before sweep_unseen()
+  int mark_slot(int i, int slot)
+  {
+    char &s = seen[(size_t) i * maxc + slot];
+    const int fresh = !s;
+    s = 1;
+    return fresh;
+  }
+  void add_marks(long n) { nseen += n; }
   // removes the records not evaluated this step (beyond the cutoff: broken, or partner gone),
   // booking their energy like a break; each atom holds half of a contact. Nothing to do (and
   // no pass over the slots) when every slot of the local atoms was marked or added this step.

@@ -23,6 +23,7 @@
 
 #include <cstdint>
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <vector>
 
@@ -220,6 +221,30 @@ class ContactKicks {
   }
 };
 
+// What one pair of the half list did (PairLoop::evaluate), for PairLoop::commit to apply to
+// the contact store, the forces and torques, the books and the kicks. evaluate() changes only
+// what belongs to this one contact: its record on i (in place), its mirror on j and the seen
+// marks of those two slots; every change of the store's layout (a new or a removed slot), every
+// sum over pairs (forces, torques, energies, the kick list) and every error waits for commit().
+// So evaluate() may run on several threads at once, and commit() in the serial order of the
+// pairs gives the serial loop's results bit for bit (PairLoop::run).
+struct PairOutcome {
+  enum Kind : unsigned char { CONTACT, CREATED, BROKEN, START_OVERLAP, ONE_SIDED };
+  unsigned char kind;
+  bool jlocal;
+  bool kick;     // ev holds a creation or break impulse for the kick list
+  bool friction; // friction events this step (res.e[D_ROLL..D_TWIST] to book)
+  int i, j;
+  int64_t tagi, tagj;
+  double w;             // this rank's share of the pair
+  double f[3];          // force on i (j gets -f)
+  double ti[3], tj[3];  // torques on i and j
+  double del[3];        // x_i - x_j
+  double e[Energy::COUNT];
+  double rec[Record::SIZE]; // CREATED: the new record; START_OVERLAP: delta, delta0, r_i + r_j
+  ContactKicks::Event ev;
+};
+
 class PairLoop {
  public:
   // tables of the host, per type (1..ntypes), set before begin()
@@ -234,6 +259,43 @@ class PairLoop {
   double max_a_over_R = 0.0, max_create_over_deltac = 0.0;
   ContactKicks kicks;
 
+  // this step's rotation matrix of each grain's contact pointers (friction::rotation_matrix),
+  // built when a grain's first contact needs it: stamp[i] == step marks it current (one cache
+  // per thread: the matrices are a function of omega and dt alone, every copy the same)
+  class RotCache {
+   public:
+    void size(int nmax)
+    {
+      if ((int) stamp.size() < nmax) {
+        rot.resize(9 * (size_t) nmax);
+        stamp.resize(nmax, 0u);
+      }
+    }
+    int allocated() const { return (int) stamp.size(); }
+    void reset() { std::fill(stamp.begin(), stamp.end(), 0u); }
+    template <class Tag> const double *get(const Atoms<Tag> &at, int i, double dt, unsigned step)
+    {
+      double *m = &rot[9 * (size_t) i];
+      if (stamp[i] != step) {
+        friction::rotation_matrix(at.omega[i], dt, m);
+        stamp[i] = step;
+      }
+      return m;
+    }
+   private:
+    std::vector<double> rot;
+    std::vector<unsigned> stamp;
+  };
+
+  // The newton-off half list of the host (LAMMPS' NeighList: ilist, numneigh, firstneigh,
+  // with `mask` the bits to strip from a neighbour index).
+  struct HalfList {
+    int inum;
+    const int *ilist, *numneigh;
+    int *const *firstneigh;
+    int mask;
+  };
+
   // before the loop: `stepping` false in a host's setup (no time passes)
   void begin(ContactStore &st, int nlocal, int nmax, bool stepping_, double dt_)
   {
@@ -241,13 +303,13 @@ class PairLoop {
     dt = dt_;
     for (int k = 0; k < Energy::COUNT; ++k) st.elastic[k] = 0.0;
     st.begin_step(nlocal);
+    marks = 0;
     kicks.begin(nmax);
-    if ((int) stamp.size() < nmax) {
-      rot.resize(9 * (size_t) nmax);
-      stamp.resize(nmax, 0u);
-    }
+    own.size(nmax);
+    for (Worker &w : workers) w.rot.size(nmax);
     if (stepping && ++step == 0u) { // wrapped: no stamp may look current
-      std::fill(stamp.begin(), stamp.end(), 0u);
+      own.reset();
+      for (Worker &w : workers) w.rot.reset();
       step = 1u;
     }
   }
@@ -259,6 +321,8 @@ class PairLoop {
   template <class Host, class Tag>
   void end(Host &host, const Atoms<Tag> &at, ContactStore &st)
   {
+    st.add_marks(marks);
+    marks = 0;
     st.sweep_unseen(at.nlocal);
     kicks.resolve(host, at.v, at.rmass, at.nlocal, opt, 0.5 * dt, st.dissipated);
   }
@@ -267,201 +331,364 @@ class PairLoop {
   template <class Host, class Tag>
   DUSTAGG_ALWAYS_INLINE bool pair(Host &host, const Atoms<Tag> &at, ContactStore &st, int i, int j, PairTally &out)
   {
-    double **x = at.x;
-    const int nlocal = at.nlocal;
-    const int itype = at.type[i], jtype = at.type[j];
-    const double delx = x[i][0] - x[j][0], dely = x[i][1] - x[j][1], delz = x[i][2] - x[j][2];
-    const double rsq = delx * delx + dely * dely + delz * delz;
-    if (rsq >= cutsq[itype][jtype]) return false; // beyond any contact's reach: no lookup
-    const Tag tagi = at.tag[i], tagj = at.tag[j];
-    int si = st.find(i, tagj);
-    if (si < 0) { // cheap reject of grains that do not touch
-      const double rs = at.radius[i] + at.radius[j];
-      if (rsq > rs * rs) return false;
-    }
-    const bool jlocal = j < nlocal;
-    // canonical orientation: a = lower atom ID
-    const bool iu = tagi < tagj;
-    const int a = iu ? i : j, b = iu ? j : i;
-    Grains g;
-    const double sg = iu ? 1.0 : -1.0;
-    g.dx[0] = sg * delx;
-    g.dx[1] = sg * dely;
-    g.dx[2] = sg * delz;
-    g.vi = at.v[a];
-    g.vj = at.v[b];
-    g.wi = at.omega[a];
-    g.wj = at.omega[b];
-    g.ri = at.radius[a];
-    g.rj = at.radius[b];
-    g.mi = at.rmass[a];
-    g.mj = at.rmass[b];
-
-    double scratch[Record::SIZE];
-    double *rec = si >= 0 ? st.record(i, si) : scratch;
-    Result res;
-    const MixedMaterial &mm = mix[itype][jtype];
-    const bool mono = g.ri == maxrad[itype] && g.rj == maxrad[jtype];
-    jkr::Scales own; // polydisperse: this pair's scales; like grains use the type pair's
-    if (!mono) own = jkr::scales(mm.jkr, g.ri * g.rj / (g.ri + g.rj));
-    const jkr::Scales &sc = mono ? scale_max[itype][jtype] : own;
-    const Status status = evaluate_normal(mm.jkr, sc, opt, g, si >= 0, rec, res, !stepping);
-    if (status == Status::APART) return false;
-    if (status == Status::CREATED) {
-      const double dcr = rec[Record::DELTA];
-      if (!stepping && start_overlap > 0.0 && dcr > start_overlap * sc.delta0) {
-        host.start_overlap_error(tagi, tagj, dcr, sc.delta0, g.ri + g.rj);
-        return false;
-      }
-      if (stepping && dcr > max_create_over_deltac * sc.deltac)
-        max_create_over_deltac = dcr / sc.deltac;
-    }
-    if (rec[Record::A] > max_a_over_R * sc.R) max_a_over_R = rec[Record::A] / sc.R;
-    // tangential dofs on the same record (kernels/contact.h)
-    int events = 0; // friction events: the only source of res.e[D_ROLL..D_TWIST]
-    if (const friction::Params *fp = host.friction(itype, jtype, sc)) {
-      // the grains' rotation matrices only where pointers rotate (rolling or sliding on)
-      if (stepping && status == Status::IN_CONTACT && (fp->roll || fp->slide))
-        events = evaluate_pair_friction(*fp, status, stepping, dt, g, rec, res, rotation(at, a),
-                                        rotation(at, b));
-      else
-        events = evaluate_pair_friction(*fp, status, stepping, dt, g, rec, res);
-    }
-
-    const double w = jlocal ? 1.0 : 0.5; // this rank's share of the pair
-    double *dis = st.dissipated;
-    int sj = jlocal ? st.find(j, tagi) : -1;
-    if (status == Status::BROKEN) {
-      for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) dis[k] += w * res.e[k];
-      if (stepping) { // the break impulse after the loop books the normal part
-        ContactKicks::Event e;
-        e.a = a;
-        e.b = b;
-        e.ta = iu ? tagi : tagj;
-        e.tb = iu ? tagj : tagi;
-        double vn = 0.0; // n_c and d as evaluate_normal() found them
-        for (int k = 0; k < 3; ++k) {
-          e.nc[k] = res.nc[k];
-          vn += (g.vi[k] - g.vj[k]) * e.nc[k];
-        }
-        // minus the time since the surfaces passed -deltac
-        e.when = vn > 0.0 ? (g.ri + g.rj - res.d + sc.deltac) / vn : 0.0;
-        e.w = w;
-        e.breaking = true;
-        e.u = rec[Record::U];
-        e.fn = rec[Record::FN];
-        e.mat = &mm.jkr;
-        e.s = sc;
-        e.done = false;
-        kicks.add(e);
-      } else {
-        dis[Energy::D_BREAK] += w * res.e[Energy::D_BREAK];
-      }
-      st.remove(i, si);
-      if (sj >= 0) st.remove(j, sj);
+    PairOutcome o;
+    if (!evaluate(host, at, st, i, j, o, own, max_a_over_R, max_create_over_deltac, marks))
       return false;
-    }
+    return commit(host, at, st, o, out);
+  }
 
-    if (status == Status::CREATED) {
-      si = st.add(i, tagj);
-      if (si < 0) {
-        host.capacity_error(i);
-        return false;
-      }
-      std::memcpy(st.record(i, si), scratch, sizeof(scratch));
-      rec = st.record(i, si);
-      if (jlocal) {
-        sj = st.add(j, tagi);
-        if (sj < 0) {
-          host.capacity_error(j);
-          return false;
+  // The whole half list between begin() and end(): every pair through pair(), `tally(i, j,
+  // PairTally)` called for each pair that interacted, in the list's order.
+  //
+  // With nthreads > 1 (OpenMP) the list's atoms i are cut into nthreads contiguous blocks of
+  // about equal work (neighbours + 64 x stored contacts); each thread evaluates the pairs of
+  // its block (evaluate(): no change of the store's layout, no shared sums) into its own list
+  // of outcomes, with its own rotation-matrix cache, maxima and mark count, and calls only
+  // hosts[thread]'s friction() hook. The outcomes are then committed in block order, which is
+  // the serial order of the pairs: the store's layout, every sum of forces, torques and
+  // energies, the tallies and the order of the kicks are those of the serial loop, bit for
+  // bit, whatever the thread count. hosts[0] gets the commits, errors and tallies; the
+  // others (hosts[1..nthreads-1]) only friction().
+  template <class Host, class Tag, class Tally>
+  void run(Host *hosts, int nthreads, const Atoms<Tag> &at, ContactStore &st, const HalfList &list,
+           Tally &&tally)
+  {
+    const int inum = list.inum;
+    if (nthreads > inum) nthreads = inum;
+    PairTally t;
+    if (nthreads <= 1) {
+      for (int ii = 0; ii < inum; ++ii) {
+        const int i = list.ilist[ii];
+        const int *jlist = list.firstneigh[i];
+        for (int jj = 0, jnum = list.numneigh[i]; jj < jnum; ++jj) {
+          const int j = jlist[jj] & list.mask;
+          if (pair(hosts[0], at, st, i, j, t)) tally(i, j, t);
         }
       }
-      if (res.approach < 0.0) { // approaching: the creation impulse after the loop
-        ContactKicks::Event e;
-        e.a = a;
-        e.b = b;
-        e.ta = iu ? tagi : tagj;
-        e.tb = iu ? tagj : tagi;
-        e.when = rec[Record::DELTA] / res.approach;
-        for (int k = 0; k < 3; ++k) e.nc[k] = res.nc[k];
-        e.w = w;
-        e.u = res.e[Energy::NORMAL];
-        e.fn = res.fn;
-        e.breaking = false;
-        e.mat = &mm.jkr;
-        e.s = sc;
-        e.done = false;
-        kicks.add(e);
+      return;
+    }
+    if ((int) workers.size() < nthreads) {
+      const int nmax = own.allocated();
+      workers.resize(nthreads);
+      for (Worker &w : workers) w.rot.size(nmax); // new caches: stamps 0, never current
+    }
+    // blocks of about equal work: prefix sums of the per-atom cost
+    bounds.resize(nthreads + 1);
+    double total = 0.0;
+    for (int ii = 0; ii < inum; ++ii) {
+      const int i = list.ilist[ii];
+      total += list.numneigh[i] + 64.0 * st.count(i);
+    }
+    {
+      double acc = 0.0;
+      int b = 1;
+      bounds[0] = 0;
+      for (int ii = 0; ii < inum && b < nthreads; ++ii) {
+        const int i = list.ilist[ii];
+        acc += list.numneigh[i] + 64.0 * st.count(i);
+        while (b < nthreads && acc >= total * b / nthreads) bounds[b++] = ii + 1;
       }
-    } else {
-      st.mark(i, si);
+      while (b <= nthreads) bounds[b++] = inum;
     }
-    if (jlocal) {
-      if (sj < 0) {
-        host.one_sided_error(tagi, tagj);
-        return false;
+    // the blocks are handed out by a counter, not by thread number: each is evaluated once
+    // whatever team the OpenMP runtime forms (and whichever runtime: the host's may differ)
+    std::atomic<int> next{0};
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(nthreads)
+#endif
+    for (int w; (w = next.fetch_add(1)) < nthreads;) {
+      Worker &wk = workers[w];
+      wk.n = 0;
+      wk.max_a = wk.max_c = 0.0;
+      wk.marks = 0;
+      for (int ii = bounds[w]; ii < bounds[w + 1]; ++ii) {
+        const int i = list.ilist[ii];
+        const int *jlist = list.firstneigh[i];
+        for (int jj = 0, jnum = list.numneigh[i]; jj < jnum; ++jj) {
+          if (wk.n == wk.out.size()) wk.out.resize(wk.out.empty() ? 256 : 2 * wk.out.size());
+          if (evaluate(hosts[w], at, st, i, jlist[jj] & list.mask, wk.out[wk.n], wk.rot,
+                       wk.max_a, wk.max_c, wk.marks))
+            ++wk.n;
+        }
       }
-      std::memcpy(st.record(j, sj), rec, Record::SIZE * sizeof(double));
-      st.mark(j, sj);
     }
-
-    // forces and torques (res.f acts on a, -res.f on b)
-    const double fi = iu ? 1.0 : -1.0;
-    const double fx = fi * res.f[0], fy = fi * res.f[1], fz = fi * res.f[2];
-    double **f = at.f, **torque = at.torque;
-    f[i][0] += fx;
-    f[i][1] += fy;
-    f[i][2] += fz;
-    const double *ti = iu ? res.ti : res.tj, *tj = iu ? res.tj : res.ti;
-    torque[i][0] += ti[0];
-    torque[i][1] += ti[1];
-    torque[i][2] += ti[2];
-    if (jlocal) {
-      f[j][0] -= fx;
-      f[j][1] -= fy;
-      f[j][2] -= fz;
-      torque[j][0] += tj[0];
-      torque[j][1] += tj[1];
-      torque[j][2] += tj[2];
+    for (int w = 0; w < nthreads; ++w) {
+      Worker &wk = workers[w];
+      marks += wk.marks;
+      max_a_over_R = std::max(max_a_over_R, wk.max_a);
+      max_create_over_deltac = std::max(max_create_over_deltac, wk.max_c);
+      for (size_t k = 0; k < wk.n; ++k) {
+        const PairOutcome &o = wk.out[k];
+        if (commit(hosts[0], at, st, o, t)) tally(o.i, o.j, t);
+      }
     }
-
-    for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) st.elastic[k] += w * res.e[k];
-    // the channels that are 0 in a continuing elastic contact are skipped (adding 0 is exact)
-    if (status == Status::CREATED) dis[Energy::D_BREAK] += w * res.e[Energy::D_BREAK];
-    if (stepping) dis[Energy::D_DAMPING] += w * res.e[Energy::D_DAMPING] * dt;
-    if (events)
-      for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) dis[k] += w * res.e[k];
-
-    out.fx = fx;
-    out.fy = fy;
-    out.fz = fz;
-    out.delx = delx;
-    out.dely = dely;
-    out.delz = delz;
-    double eel = 0.0;
-    for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) eel += res.e[k];
-    out.eel = eel;
-    return true;
   }
+
+  // The evaluation of one pair (i local, j local or ghost): false when nothing is to commit
+  // (beyond reach, apart). Writes only this contact's record on i and its mirror on j (and
+  // their seen marks, counted in `nmarks`), the maxima and the rotation cache `rc`; the rest
+  // goes into `o` for commit().
+  template <class Host, class Tag>
+  DUSTAGG_ALWAYS_INLINE bool evaluate(Host &host, const Atoms<Tag> &at, ContactStore &st, int i,
+                                      int j, PairOutcome &o, RotCache &rc, double &max_a,
+                                      double &max_c, long &nmarks);
+
+  // Applies one outcome of evaluate(): the store's new or removed slots, the kick list, the
+  // forces and torques, the energy books. Returns true when the pair interacted (out filled).
+  template <class Host, class Tag>
+  DUSTAGG_ALWAYS_INLINE bool commit(Host &host, const Atoms<Tag> &at, ContactStore &st,
+                                    const PairOutcome &o, PairTally &out);
 
  private:
   bool stepping = true;
   double dt = 0.0;
-  // this step's rotation matrix of each grain's contact pointers (friction::rotation_matrix),
-  // built when a grain's first contact needs it: stamp[i] == step marks it current
-  std::vector<double> rot;
-  std::vector<unsigned> stamp;
   unsigned step = 0;
-  template <class Tag> const double *rotation(const Atoms<Tag> &at, int i)
-  {
-    double *m = &rot[9 * (size_t) i];
-    if (stamp[i] != step) {
-      friction::rotation_matrix(at.omega[i], dt, m);
-      stamp[i] = step;
-    }
-    return m;
-  }
+  long marks = 0; // seen marks set by evaluate() since begin(), for the store at end()
+  RotCache own;   // the serial loop's (and run()'s when single-threaded)
+  struct Worker { // one thread of run()
+    RotCache rot;
+    std::vector<PairOutcome> out;
+    size_t n = 0;
+    double max_a = 0.0, max_c = 0.0;
+    long marks = 0;
+  };
+  std::vector<Worker> workers;
+  std::vector<int> bounds;
 };
+
+template <class Host, class Tag>
+DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, ContactStore &st,
+                                              int i, int j, PairOutcome &o, RotCache &rc,
+                                              double &max_a, double &max_c, long &nmarks)
+{
+  double **x = at.x;
+  const int nlocal = at.nlocal;
+  const int itype = at.type[i], jtype = at.type[j];
+  const double delx = x[i][0] - x[j][0], dely = x[i][1] - x[j][1], delz = x[i][2] - x[j][2];
+  const double rsq = delx * delx + dely * dely + delz * delz;
+  if (rsq >= cutsq[itype][jtype]) return false; // beyond any contact's reach: no lookup
+  const Tag tagi = at.tag[i], tagj = at.tag[j];
+  const int si = st.find(i, tagj);
+  if (si < 0) { // cheap reject of grains that do not touch
+    const double rs = at.radius[i] + at.radius[j];
+    if (rsq > rs * rs) return false;
+  }
+  const bool jlocal = j < nlocal;
+  // canonical orientation: a = lower atom ID
+  const bool iu = tagi < tagj;
+  const int a = iu ? i : j, b = iu ? j : i;
+  Grains g;
+  const double sg = iu ? 1.0 : -1.0;
+  g.dx[0] = sg * delx;
+  g.dx[1] = sg * dely;
+  g.dx[2] = sg * delz;
+  g.vi = at.v[a];
+  g.vj = at.v[b];
+  g.wi = at.omega[a];
+  g.wj = at.omega[b];
+  g.ri = at.radius[a];
+  g.rj = at.radius[b];
+  g.mi = at.rmass[a];
+  g.mj = at.rmass[b];
+
+  // a new contact's record is built in o.rec and stored by commit()
+  double *rec = si >= 0 ? st.record(i, si) : o.rec;
+  Result res;
+  const MixedMaterial &mm = mix[itype][jtype];
+  const bool mono = g.ri == maxrad[itype] && g.rj == maxrad[jtype];
+  jkr::Scales own_s; // polydisperse: this pair's scales; like grains use the type pair's
+  if (!mono) own_s = jkr::scales(mm.jkr, g.ri * g.rj / (g.ri + g.rj));
+  const jkr::Scales &sc = mono ? scale_max[itype][jtype] : own_s;
+  const Status status = evaluate_normal(mm.jkr, sc, opt, g, si >= 0, rec, res, !stepping);
+  if (status == Status::APART) return false;
+  o.i = i;
+  o.j = j;
+  o.tagi = tagi;
+  o.tagj = tagj;
+  o.jlocal = jlocal;
+  o.kick = false;
+  o.friction = false;
+  if (status == Status::CREATED) {
+    const double dcr = rec[Record::DELTA];
+    if (!stepping && start_overlap > 0.0 && dcr > start_overlap * sc.delta0) {
+      o.kind = PairOutcome::START_OVERLAP;
+      o.rec[0] = dcr;
+      o.rec[1] = sc.delta0;
+      o.rec[2] = g.ri + g.rj;
+      return true;
+    }
+    if (stepping && dcr > max_c * sc.deltac) max_c = dcr / sc.deltac;
+  }
+  if (rec[Record::A] > max_a * sc.R) max_a = rec[Record::A] / sc.R;
+  // tangential dofs on the same record (kernels/contact.h)
+  int events = 0; // friction events: the only source of res.e[D_ROLL..D_TWIST]
+  if (const friction::Params *fp = host.friction(itype, jtype, sc)) {
+    // the grains' rotation matrices only where pointers rotate (rolling or sliding on)
+    if (stepping && status == Status::IN_CONTACT && (fp->roll || fp->slide))
+      events = evaluate_pair_friction(*fp, status, stepping, dt, g, rec, res,
+                                      rc.get(at, a, dt, step), rc.get(at, b, dt, step));
+    else
+      events = evaluate_pair_friction(*fp, status, stepping, dt, g, rec, res);
+  }
+  o.friction = events != 0;
+  o.w = jlocal ? 1.0 : 0.5; // this rank's share of the pair
+  for (int k = 0; k < Energy::COUNT; ++k) o.e[k] = res.e[k];
+
+  if (status == Status::BROKEN) {
+    o.kind = PairOutcome::BROKEN;
+    if (stepping) { // the break impulse after the loop books the normal part
+      ContactKicks::Event &e = o.ev;
+      o.kick = true;
+      e.a = a;
+      e.b = b;
+      e.ta = iu ? tagi : tagj;
+      e.tb = iu ? tagj : tagi;
+      double vn = 0.0; // n_c and d as evaluate_normal() found them
+      for (int k = 0; k < 3; ++k) {
+        e.nc[k] = res.nc[k];
+        vn += (g.vi[k] - g.vj[k]) * e.nc[k];
+      }
+      // minus the time since the surfaces passed -deltac
+      e.when = vn > 0.0 ? (g.ri + g.rj - res.d + sc.deltac) / vn : 0.0;
+      e.w = o.w;
+      e.breaking = true;
+      e.u = rec[Record::U];
+      e.fn = rec[Record::FN];
+      e.mat = &mm.jkr;
+      e.s = sc;
+      e.done = false;
+    }
+    return true;
+  }
+
+  if (status == Status::CREATED) {
+    o.kind = PairOutcome::CREATED;
+    if (res.approach < 0.0) { // approaching: the creation impulse after the loop
+      ContactKicks::Event &e = o.ev;
+      o.kick = true;
+      e.a = a;
+      e.b = b;
+      e.ta = iu ? tagi : tagj;
+      e.tb = iu ? tagj : tagi;
+      e.when = rec[Record::DELTA] / res.approach;
+      for (int k = 0; k < 3; ++k) e.nc[k] = res.nc[k];
+      e.w = o.w;
+      e.u = res.e[Energy::NORMAL];
+      e.fn = res.fn;
+      e.breaking = false;
+      e.mat = &mm.jkr;
+      e.s = sc;
+      e.done = false;
+    }
+  } else {
+    o.kind = PairOutcome::CONTACT;
+    nmarks += st.mark_slot(i, si);
+    if (jlocal) { // the mirror on j: this contact's own slot there
+      const int sj = st.find(j, tagi);
+      if (sj < 0) {
+        o.kind = PairOutcome::ONE_SIDED;
+        return true;
+      }
+      std::memcpy(st.record(j, sj), rec, Record::SIZE * sizeof(double));
+      nmarks += st.mark_slot(j, sj);
+    }
+  }
+
+  // forces and torques (res.f acts on a, -res.f on b)
+  const double fi = iu ? 1.0 : -1.0;
+  o.f[0] = fi * res.f[0];
+  o.f[1] = fi * res.f[1];
+  o.f[2] = fi * res.f[2];
+  const double *ti = iu ? res.ti : res.tj, *tj = iu ? res.tj : res.ti;
+  for (int k = 0; k < 3; ++k) {
+    o.ti[k] = ti[k];
+    o.tj[k] = tj[k];
+  }
+  o.del[0] = delx;
+  o.del[1] = dely;
+  o.del[2] = delz;
+  return true;
+}
+
+template <class Host, class Tag>
+DUSTAGG_ALWAYS_INLINE bool PairLoop::commit(Host &host, const Atoms<Tag> &at, ContactStore &st,
+                                            const PairOutcome &o, PairTally &out)
+{
+  const int i = o.i, j = o.j;
+  const double w = o.w;
+  double *dis = st.dissipated;
+  switch (o.kind) {
+  case PairOutcome::START_OVERLAP:
+    host.start_overlap_error(o.tagi, o.tagj, o.rec[0], o.rec[1], o.rec[2]);
+    return false;
+  case PairOutcome::ONE_SIDED:
+    host.one_sided_error(o.tagi, o.tagj);
+    return false;
+  case PairOutcome::BROKEN: {
+    for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) dis[k] += w * o.e[k];
+    if (o.kick) kicks.add(o.ev);
+    else dis[Energy::D_BREAK] += w * o.e[Energy::D_BREAK];
+    st.remove(i, st.find(i, o.tagj));
+    if (o.jlocal) {
+      const int sj = st.find(j, o.tagi);
+      if (sj >= 0) st.remove(j, sj);
+    }
+    return false;
+  }
+  case PairOutcome::CREATED: {
+    const int si = st.add(i, o.tagj);
+    if (si < 0) {
+      host.capacity_error(i);
+      return false;
+    }
+    std::memcpy(st.record(i, si), o.rec, Record::SIZE * sizeof(double));
+    if (o.jlocal) {
+      const int sj = st.add(j, o.tagi);
+      if (sj < 0) {
+        host.capacity_error(j);
+        return false;
+      }
+      std::memcpy(st.record(j, sj), o.rec, Record::SIZE * sizeof(double));
+    }
+    if (o.kick) kicks.add(o.ev);
+    break;
+  }
+  default: break;
+  }
+
+  double **f = at.f, **torque = at.torque;
+  f[i][0] += o.f[0];
+  f[i][1] += o.f[1];
+  f[i][2] += o.f[2];
+  torque[i][0] += o.ti[0];
+  torque[i][1] += o.ti[1];
+  torque[i][2] += o.ti[2];
+  if (o.jlocal) {
+    f[j][0] -= o.f[0];
+    f[j][1] -= o.f[1];
+    f[j][2] -= o.f[2];
+    torque[j][0] += o.tj[0];
+    torque[j][1] += o.tj[1];
+    torque[j][2] += o.tj[2];
+  }
+
+  for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) st.elastic[k] += w * o.e[k];
+  // the channels that are 0 in a continuing elastic contact are skipped (adding 0 is exact)
+  if (o.kind == PairOutcome::CREATED) dis[Energy::D_BREAK] += w * o.e[Energy::D_BREAK];
+  if (stepping) dis[Energy::D_DAMPING] += w * o.e[Energy::D_DAMPING] * dt;
+  if (o.friction)
+    for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) dis[k] += w * o.e[k];
+
+  out.fx = o.f[0];
+  out.fy = o.f[1];
+  out.fz = o.f[2];
+  out.delx = o.del[0];
+  out.dely = o.del[1];
+  out.delz = o.del[2];
+  double eel = 0.0;
+  for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) eel += o.e[k];
+  out.eel = eel;
+  return true;
+}
 
 } // namespace dustagg
