@@ -76,6 +76,7 @@ endif()
 add_library(dustaggplugin MODULE
   plugin/dustaggplugin.cpp
   pair_style_jkr/pair_jkr_dt.cpp
+  pair_style_jkr/pair_jkr_dt_omp.cpp
   pair_style_jkr/fix_jkr_dt_store.cpp
   pair_style_jkr/fix_wall_jkr_dt.cpp
   pair_style_jkr/compute_jkr_dt.cpp
@@ -86,6 +87,17 @@ target_compile_definitions(dustaggplugin PRIVATE ${LAMMPS_SMALLBIG_DEF}
                            DUSTAGG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(dustaggplugin PRIVATE dustagg_kernels ${DUSTAGG_MPI_TARGET})
 set_target_properties(dustaggplugin PROPERTIES PREFIX "" SUFFIX ".so")
+# OpenMP for pair jkr/dt/omp (kernels/pair_loop.h PairLoop::run); without it the style runs on
+# one thread. The thread count is passed to every parallel region (comm->nthreads), so the
+# plugin does not depend on which OpenMP runtime's ICVs `package omp` set.
+find_package(OpenMP COMPONENTS CXX)
+option(DUSTAGG_OPENMP "Build the threaded pair jkr/dt/omp with OpenMP" ON)
+if(DUSTAGG_OPENMP AND OpenMP_CXX_FOUND)
+  target_link_libraries(dustaggplugin PRIVATE OpenMP::OpenMP_CXX)
+  message(STATUS "dustagg: pair jkr/dt/omp with OpenMP ${OpenMP_CXX_VERSION}")
+else()
+  message(STATUS "dustagg: OpenMP off or not found: pair jkr/dt/omp runs on one thread")
+endif()
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(dustaggplugin PRIVATE -Wall -Wextra -Wno-unused-parameter)
 endif()
@@ -134,6 +146,9 @@ if(DUSTAGG_BUILD_TESTS)
     file(GLOB _kernel_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/test_*.cpp)
     add_executable(kernel_tests ${_kernel_tests})
     target_link_libraries(kernel_tests PRIVATE dustagg_kernels GTest::gtest_main)
+    if(OpenMP_CXX_FOUND)
+      target_link_libraries(kernel_tests PRIVATE OpenMP::OpenMP_CXX)
+    endif()
     include(GoogleTest)
     gtest_discover_tests(kernel_tests)
   else()

@@ -62,6 +62,16 @@ class FixRollingDT : public Fix {
     if (c.R != s.R) build(c, *mixed[itype * ntypes1 + jtype], s);
     return c.p;
   }
+  // the same from the caller's cache (cache_size() entries): one per thread of pair
+  // jkr/dt/omp, whose threads may not share the fix's
+  const dustagg::friction::Params &pair_params(int itype, int jtype,
+                                               const dustagg::jkr::Scales &s, ParamCache *mine)
+  {
+    ParamCache &c = mine[itype * ntypes1 + jtype];
+    if (c.R != s.R) build(c, *mixed[itype * ntypes1 + jtype], s);
+    return c.p;
+  }
+  int cache_size() const { return ntypes1 * ntypes1; }
   // any other contact (walls): material m, radius R, the caller's cache entry
   const dustagg::friction::Params &params(const dustagg::MixedMaterial &m, double R,
                                           ParamCache &c)

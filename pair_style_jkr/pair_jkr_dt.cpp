@@ -22,6 +22,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 using namespace LAMMPS_NS;
 using dustagg::Energy;
@@ -269,9 +270,15 @@ struct LoopHost {
   Error *error;
   const tagint *tag;
   double start_overlap;
+  // threads other than the first of pair jkr/dt/omp: their own cache of the friction
+  // parameters (the fix's cache is rebuilt on a change of radius; the parameters themselves
+  // are the same function of the type pair and the scales)
+  FixRollingDT::ParamCache *cache;
   const dustagg::friction::Params *friction(int itype, int jtype, const dustagg::jkr::Scales &s)
   {
-    return rolling ? &rolling->pair_params(itype, jtype, s) : nullptr;
+    if (!rolling) return nullptr;
+    return cache ? &rolling->pair_params(itype, jtype, s, cache)
+                 : &rolling->pair_params(itype, jtype, s);
   }
   // the messages are the kernel's (kernels/adapter.h), the same in every host
   void start_overlap_error(int64_t ti, int64_t tj, double dcr, double delta0, double rsum)
@@ -307,26 +314,26 @@ void PairJKRDT::compute(int eflag, int vflag)
                                      atom->tag,    atom->nlocal};
   const int nlocal = at.nlocal;
   dustagg::ContactStore &st = fix_store->contacts();
-  LoopHost host = {this, world, rolling, error, at.tag, loop.start_overlap, st.capacity()};
+  // one host per thread (kernels/pair_loop.h PairLoop::run): the first gets the commits,
+  // errors and kicks, the others only the friction parameters, each from its own cache
+  const int nthreads = MAX(1, threads());
+  const int ncache = rolling ? rolling->cache_size() : 0;
+  std::vector<FixRollingDT::ParamCache> caches((size_t) (nthreads - 1) * ncache);
+  std::vector<LoopHost> hosts(nthreads, LoopHost{this, world, rolling, error, at.tag,
+                                                 loop.start_overlap, nullptr, st.capacity()});
+  for (int t = 1; t < nthreads && ncache; ++t) hosts[t].cache = &caches[(size_t) (t - 1) * ncache];
+  LoopHost &host = hosts[0];
   loop.cutsq = cutsq;
   loop.mix = mix;
   loop.scale_max = scale_max;
   loop.maxrad = maxrad;
   loop.begin(st, nlocal, atom->nmax, stepping, update->dt);
 
-  const int inum = list->inum;
-  int *ilist = list->ilist, *numneigh = list->numneigh, **firstneigh = list->firstneigh;
-  dustagg::PairTally t;
-  for (int ii = 0; ii < inum; ++ii) {
-    const int i = ilist[ii];
-    const int *jlist = firstneigh[i];
-    const int jnum = numneigh[i];
-    for (int jj = 0; jj < jnum; ++jj) {
-      const int j = jlist[jj] & NEIGHMASK;
-      if (loop.pair(host, at, st, i, j, t) && evflag)
-        ev_tally_xyz(i, j, nlocal, 0, t.eel, 0.0, t.fx, t.fy, t.fz, t.delx, t.dely, t.delz);
-    }
-  }
+  const dustagg::PairLoop::HalfList hl = {list->inum, list->ilist, list->numneigh,
+                                           list->firstneigh, NEIGHMASK};
+  loop.run(hosts.data(), nthreads, at, st, hl, [&](int i, int j, const dustagg::PairTally &t) {
+    if (evflag) ev_tally_xyz(i, j, nlocal, 0, t.eel, 0.0, t.fx, t.fy, t.fz, t.delx, t.dely, t.delz);
+  });
 
   // validity warnings: every 1000 steps and at the end of a run (collective)
   if (stepping && (update->ntimestep % 1000 == 0 || update->ntimestep == update->laststep) &&

@@ -73,6 +73,8 @@ class PairJKRDT : public Pair {
   double *fwd_name; // per-atom names sent with the velocities (forward_kick_state)
 
   void allocate();
+  // threads of the neighbour loop (kernels/pair_loop.h PairLoop::run): 1, jkr/dt/omp more
+  virtual int threads() { return 1; }
   void check_setup();
   void check_validity();
 };

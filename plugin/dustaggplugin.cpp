@@ -14,6 +14,7 @@
 #include "fix_rolling_dt.h"
 #include "fix_wall_jkr_dt.h"
 #include "pair_jkr_dt.h"
+#include "pair_jkr_dt_omp.h"
 
 extern "C" {
 typedef void *(lammpsplugin_factory1)(void *);
@@ -38,6 +39,7 @@ using namespace LAMMPS_NS;
 
 namespace {
 Pair *pair_jkr_dt(LAMMPS *lmp) { return new PairJKRDT(lmp); }
+Pair *pair_jkr_dt_omp(LAMMPS *lmp) { return new PairJKRDTOMP(lmp); }
 template <class T> Fix *make_fix(LAMMPS *lmp, int narg, char **arg) { return new T(lmp, narg, arg); }
 template <class T> Compute *make_compute(LAMMPS *lmp, int narg, char **arg)
 {
@@ -61,6 +63,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   p.style = "pair";
   p.name = "jkr/dt";
   p.creator.v1 = (lammpsplugin_factory1 *) &pair_jkr_dt;
+  (*reg)(&p, lmp);
+
+  p.name = "jkr/dt/omp"; // the threaded pair (package omp N, -sf omp)
+  p.creator.v1 = (lammpsplugin_factory1 *) &pair_jkr_dt_omp;
   (*reg)(&p, lmp);
 
   p.style = "fix";

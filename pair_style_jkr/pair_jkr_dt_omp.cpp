@@ -1,0 +1,38 @@
+/* ----------------------------------------------------------------------
+   dustagg: pair style jkr/dt/omp (LAMMPS adapter). Everything but the thread count is
+   pair jkr/dt's; the threaded loop is kernels/pair_loop.h PairLoop::run.
+
+   The LAMMPS wheel ships the OPENMP package compiled in (package omp, -sf omp, the /omp
+   styles) but not its headers (thr_omp.h, fix_omp.h, thr_data.h), so this style does not
+   derive from ThrOMP and does not use FixOMP's per-thread force arrays: it takes the thread
+   count that `package omp N` sets (comm->nthreads) and keeps its own per-thread outcome lists,
+   committed in the serial order of the pairs (no per-thread force copies to reduce). FixOMP
+   does not count it as an /omp force style (no Suffix::OMP flag), so it reduces nothing of it.
+------------------------------------------------------------------------- */
+
+#include "pair_jkr_dt_omp.h"
+
+#include "comm.h"
+#include "error.h"
+
+using namespace LAMMPS_NS;
+
+PairJKRDTOMP::PairJKRDTOMP(LAMMPS *lmp) : PairJKRDT(lmp) {}
+
+void PairJKRDTOMP::init_style()
+{
+#if !defined(_OPENMP)
+  if (comm->me == 0 && comm->nthreads > 1)
+    error->warning(FLERR, "pair jkr/dt/omp: plugin built without OpenMP, using 1 thread");
+#endif
+  PairJKRDT::init_style();
+}
+
+int PairJKRDTOMP::threads()
+{
+#if defined(_OPENMP)
+  return comm->nthreads;
+#else
+  return 1;
+#endif
+}
