@@ -100,6 +100,7 @@ class ContactKicks {
   }
   void add(const Event &e) { events.push_back(e); }
   size_t pending() const { return events.size(); }
+  const Event &queued(size_t k) const { return events[k]; } // k-th in the order of add()
 
   // Resolves this step's events (collective: every rank calls it). Kicks v of local atoms,
   // adds this rank's shares of the asperity losses and creation heat to `dissipated`

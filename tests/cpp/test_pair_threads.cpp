@@ -1,0 +1,338 @@
+// Kernel tests of the threaded pair loop (kernels/pair_loop.h PairLoop::run, the loop of pair
+// jkr/dt/omp): on 2 and 4 threads it must give the serial loop's state bit for bit.
+//
+// Scene: a few hundred silica grains on a jittered cubic lattice, some pressed into contact,
+// with random velocities and spins (contacts form, break and slide, roll and twist with fix
+// rolling/dt's friction), next to a layer of ghost grains (j >= nlocal: half shares, no forces
+// or records on them); atom IDs a random permutation of the indices, the half list in a
+// shuffled order and rebuilt every 10 steps. Velocity Verlet with rotation. Each step of the
+// threaded run is compared with the serial run's: forces, torques, positions, velocities,
+// spins, every stored contact (partner order and record bytes), the elastic energies and the
+// dissipation channels, and the tallies (sum over the interacting pairs). The comparison is
+// exact: the threaded loop commits the pairs in the serial order (kernels/pair_loop.h), so a
+// dropped or reordered reduction, a kick queued in another order or a store write lost to a
+// race shows up as a difference, not as round-off within a tolerance.
+#include "adapter.h"
+#include "friction.h"
+#include "pair_loop.h"
+#include "test_host.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <random>
+#include <vector>
+
+using namespace dustagg;
+
+namespace {
+
+constexpr double R0 = 0.6e-6;
+constexpr double RHO = 2650.0;
+constexpr double YH = 0.3694;
+
+// the serial test host with fix rolling/dt's friction (all three dofs)
+struct FrictionHost : test::Host {
+  const friction::Params *p = nullptr;
+  const friction::Params *friction(int, int, const jkr::Scales &) { return p; }
+};
+
+struct Cluster {
+  int n = 0, nlocal = 0;
+  std::vector<double> xs, vs, fs, ws, ts, radius, rmass;
+  std::vector<int> type;
+  std::vector<int64_t> tag;
+  std::vector<double *> x, v, f, omega, torque;
+  ContactStore store{16, IdCodec::BITS};
+  PairLoop loop;
+  MixedMaterial mm = mix(test::SILICA, test::SILICA);
+  MixedMaterial mixtab[2][2];
+  MixedMaterial *mixrow[2];
+  jkr::Scales sctab[2][2];
+  jkr::Scales *scrow[2];
+  double cut[2][2];
+  double *cutrow[2];
+  double maxrad[2] = {R0, R0};
+  friction::Params fp;
+  std::vector<FrictionHost> hosts;
+  // half list
+  std::vector<int> ilist, numneigh, neigh;
+  std::vector<int *> firstneigh;
+  double skin = 0.2 * R0;
+  double dt = 0.0;
+  // sum of the tallies of the last compute (what the host's ev_tally would see)
+  double tally[7];
+  int tallied = 0;
+
+  Cluster()
+  {
+    const jkr::Scales s = jkr::scales(mm.jkr, R0 / 2);
+    for (int a = 0; a < 2; ++a) {
+      for (int b = 0; b < 2; ++b) {
+        mixtab[a][b] = mm;
+        sctab[a][b] = s;
+        const double c = adapter::interaction_range(R0, R0, s);
+        cut[a][b] = c * c;
+      }
+      mixrow[a] = mixtab[a];
+      scrow[a] = sctab[a];
+      cutrow[a] = cut[a];
+    }
+    loop.cutsq = cutrow;
+    loop.mix = mixrow;
+    loop.scale_max = scrow;
+    loop.maxrad = maxrad;
+    loop.opt.yh = YH;
+    loop.opt.damping_scale = 1.0;
+    friction::Options o;
+    o.xi_crit = XI_CRIT_SI;
+    fp = friction::make_params(mm, s, o);
+    const double period = 2.0 * jkr::PI * std::sqrt(0.5 * RHO * 4.0 / 3.0 * jkr::PI * R0 * R0 * R0 / s.kn);
+    dt = std::min(period / 50.0, friction::recommended_dt(mm, o, R0, RHO));
+
+    // a 6 x 6 x 6 lattice of local grains, spacing 2 R0 - 0.3 delta0, jittered by up to
+    // 0.3 delta0 in each coordinate (overlaps -0.3 .. 0.9 delta0), and a 6 x 6 layer
+    // of ghosts below it (z < 0), at rest
+    std::mt19937_64 rng(2024);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const int m = 6;
+    std::vector<double> pos;
+    for (int layer = 0; layer < 2; ++layer)
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b)
+          for (int c = 0; c < (layer == 0 ? m : 1); ++c) {
+            const double sp = 2.0 * R0 - 0.3 * s.delta0, jit = 0.3 * s.delta0;
+            pos.push_back(a * sp + jit * u(rng));
+            pos.push_back(b * sp + jit * u(rng));
+            pos.push_back((layer == 0 ? (c + 1) * sp : 0.0) + jit * u(rng));
+          }
+    n = (int) pos.size() / 3;
+    nlocal = m * m * m;
+    xs = pos;
+    vs.assign(3 * n, 0.0);
+    fs.assign(3 * n, 0.0);
+    ws.assign(3 * n, 0.0);
+    ts.assign(3 * n, 0.0);
+    radius.assign(n, R0);
+    rmass.assign(n, RHO * 4.0 / 3.0 * jkr::PI * R0 * R0 * R0);
+    type.assign(n, 1);
+    for (int i = 0; i < nlocal; ++i)
+      for (int k = 0; k < 3; ++k) {
+        vs[3 * i + k] = 1.5 * u(rng); // m/s: above the sticking speed, so contacts break
+        ws[3 * i + k] = 2e6 * u(rng); // rad/s: rolling and twisting
+      }
+    tag.resize(n);
+    for (int i = 0; i < n; ++i) tag[i] = i + 1;
+    std::shuffle(tag.begin(), tag.end(), rng); // both orientations of the pairs
+    x.resize(n);
+    v.resize(n);
+    f.resize(n);
+    omega.resize(n);
+    torque.resize(n);
+    for (int i = 0; i < n; ++i) {
+      x[i] = &xs[3 * i];
+      v[i] = &vs[3 * i];
+      f[i] = &fs[3 * i];
+      omega[i] = &ws[3 * i];
+      torque[i] = &ts[3 * i];
+    }
+    store.grow(n);
+  }
+  Atoms<int64_t> atoms()
+  {
+    return {x.data(), v.data(), f.data(), omega.data(), torque.data(), radius.data(),
+            rmass.data(), type.data(), tag.data(), nlocal};
+  }
+  // the half list: local i with local j > i and with every ghost, within cutoff + skin, in a
+  // shuffled order (seeded by the rebuild count: both runs get the same order)
+  void build_list(unsigned seed)
+  {
+    std::mt19937 rng(seed);
+    ilist.resize(nlocal);
+    for (int i = 0; i < nlocal; ++i) ilist[i] = i;
+    std::shuffle(ilist.begin(), ilist.end(), rng);
+    std::vector<std::vector<int>> nb(nlocal);
+    const double c = std::sqrt(cut[1][1]) + skin;
+    for (int i = 0; i < nlocal; ++i)
+      for (int j = i + 1; j < n; ++j) {
+        double r2 = 0.0;
+        for (int k = 0; k < 3; ++k) r2 += (x[i][k] - x[j][k]) * (x[i][k] - x[j][k]);
+        if (r2 < c * c) nb[i].push_back(j);
+      }
+    neigh.clear();
+    numneigh.assign(n, 0);
+    std::vector<size_t> start(nlocal);
+    for (int i = 0; i < nlocal; ++i) {
+      std::shuffle(nb[i].begin(), nb[i].end(), rng);
+      start[i] = neigh.size();
+      numneigh[i] = (int) nb[i].size();
+      neigh.insert(neigh.end(), nb[i].begin(), nb[i].end());
+    }
+    neigh.push_back(0);
+    firstneigh.assign(n, nullptr);
+    for (int i = 0; i < nlocal; ++i) firstneigh[i] = &neigh[start[i]];
+  }
+  void compute(int nthreads, bool stepping)
+  {
+    std::fill(fs.begin(), fs.end(), 0.0);
+    std::fill(ts.begin(), ts.end(), 0.0);
+    hosts.assign(std::max(1, nthreads), FrictionHost());
+    for (FrictionHost &h : hosts) h.p = &fp;
+    const Atoms<int64_t> at = atoms();
+    loop.begin(store, nlocal, n, stepping, dt);
+    const PairLoop::HalfList hl = {nlocal, ilist.data(), numneigh.data(), firstneigh.data(), ~0};
+    std::fill(tally, tally + 7, 0.0);
+    tallied = 0;
+    loop.run(hosts.data(), nthreads, at, store, hl, [&](int, int, const PairTally &t) {
+      const double q[7] = {t.fx, t.fy, t.fz, t.delx, t.dely, t.delz, t.eel};
+      for (int k = 0; k < 7; ++k) tally[k] += q[k];
+      ++tallied;
+    });
+    // the kicks as queued by the loop (before end() resolves them): a list of events
+    // (atoms, kind, time) in the order of the pairs
+    queued.clear();
+    for (size_t k = 0; k < loop.kicks.pending(); ++k) {
+      const ContactKicks::Event &e = loop.kicks.queued(k);
+      queued.push_back({(double) e.ta, (double) e.tb, e.breaking ? 1.0 : 0.0, e.when, e.w});
+    }
+    loop.end(hosts[0], at, store);
+  }
+  std::vector<std::vector<double>> queued;
+  // velocity Verlet with rotation (fix nve/sphere) of the local grains
+  void half_kick()
+  {
+    for (int i = 0; i < nlocal; ++i) {
+      const double inertia = 0.4 * rmass[i] * radius[i] * radius[i];
+      for (int k = 0; k < 3; ++k) {
+        v[i][k] += 0.5 * dt * f[i][k] / rmass[i];
+        omega[i][k] += 0.5 * dt * torque[i][k] / inertia;
+      }
+    }
+  }
+  void step(int nthreads, long istep)
+  {
+    half_kick();
+    for (int i = 0; i < nlocal; ++i)
+      for (int k = 0; k < 3; ++k) x[i][k] += dt * v[i][k];
+    if (istep % 10 == 0) build_list(1000u + (unsigned) istep);
+    compute(nthreads, true);
+    half_kick();
+  }
+  long contacts() const
+  {
+    long c = 0;
+    for (int i = 0; i < nlocal; ++i) c += store.count(i);
+    return c;
+  }
+};
+
+// exact equality of two runs' states; the first difference is reported
+::testing::AssertionResult same_state(const Cluster &a, const Cluster &b)
+{
+  auto vec = [](const char *what, const std::vector<double> &p,
+                const std::vector<double> &q) -> ::testing::AssertionResult {
+    for (size_t k = 0; k < p.size(); ++k)
+      if (std::memcmp(&p[k], &q[k], sizeof(double)) != 0)
+        return ::testing::AssertionFailure()
+               << what << "[" << k / 3 << "][" << k % 3 << "]: " << p[k] << " vs " << q[k]
+               << " (relative " << (p[k] - q[k]) / std::max(std::fabs(p[k]), 1e-300) << ")";
+    return ::testing::AssertionSuccess();
+  };
+  for (auto r : {vec("f", a.fs, b.fs), vec("torque", a.ts, b.ts), vec("x", a.xs, b.xs),
+                 vec("v", a.vs, b.vs), vec("omega", a.ws, b.ws)})
+    if (!r) return r;
+  for (int i = 0; i < a.nlocal; ++i) {
+    if (a.store.count(i) != b.store.count(i))
+      return ::testing::AssertionFailure() << "atom " << i << ": " << a.store.count(i)
+                                           << " vs " << b.store.count(i) << " contacts";
+    for (int s = 0; s < a.store.count(i); ++s) {
+      if (a.store.partner_of(i, s) != b.store.partner_of(i, s))
+        return ::testing::AssertionFailure() << "atom " << i << " slot " << s << ": partner "
+                                             << a.store.partner_of(i, s) << " vs "
+                                             << b.store.partner_of(i, s);
+      if (std::memcmp(a.store.record(i, s), b.store.record(i, s),
+                      Record::SIZE * sizeof(double)) != 0)
+        return ::testing::AssertionFailure() << "atom " << i << " slot " << s << ": record";
+    }
+  }
+  for (int k = 0; k < Energy::COUNT; ++k) {
+    if (std::memcmp(&a.store.elastic[k], &b.store.elastic[k], sizeof(double)) != 0 ||
+        std::memcmp(&a.store.dissipated[k], &b.store.dissipated[k], sizeof(double)) != 0)
+      return ::testing::AssertionFailure() << "energy channel " << k << ": elastic "
+                                           << a.store.elastic[k] << " vs " << b.store.elastic[k]
+                                           << ", dissipated " << a.store.dissipated[k] << " vs "
+                                           << b.store.dissipated[k];
+  }
+  if (a.tallied != b.tallied || std::memcmp(a.tally, b.tally, sizeof(a.tally)) != 0)
+    return ::testing::AssertionFailure() << "tallies: " << a.tallied << " vs " << b.tallied;
+  if (a.queued != b.queued)
+    return ::testing::AssertionFailure() << "kick lists: " << a.queued.size() << " vs "
+                                         << b.queued.size() << " events, or another order";
+  if (a.loop.max_a_over_R != b.loop.max_a_over_R ||
+      a.loop.max_create_over_deltac != b.loop.max_create_over_deltac)
+    return ::testing::AssertionFailure() << "validity maxima";
+  return ::testing::AssertionSuccess();
+}
+
+void threaded_equals_serial(int nthreads)
+{
+  Cluster serial, threaded;
+  serial.build_list(1u);
+  threaded.build_list(1u);
+  serial.compute(1, false); // setup: the pressed contacts are created, no time passes
+  threaded.compute(nthreads, false);
+  ASSERT_TRUE(same_state(serial, threaded)) << "setup";
+  const long c0 = serial.contacts();
+  long created = 0, broken = 0, multi_kick = 0;
+  const int steps = 300;
+  for (int s = 1; s <= steps; ++s) {
+    const long before = serial.contacts();
+    serial.step(1, s);
+    threaded.step(nthreads, s);
+    ASSERT_TRUE(same_state(serial, threaded)) << "step " << s << " on " << nthreads << " threads";
+    if (serial.queued.size() >= 2) ++multi_kick;
+    const long d = serial.contacts() - before;
+    (d > 0 ? created : broken) += std::labs(d);
+  }
+  // the scene did what it is meant to exercise (net changes per step: lower bounds)
+  EXPECT_GT(c0, 100) << "contacts at the start";
+  EXPECT_GT(created, 10);
+  EXPECT_GT(broken, 10);
+  EXPECT_GT(multi_kick, 10) << "steps with several creation or break impulses";
+  const double *dis = serial.store.dissipated;
+  EXPECT_GT(dis[Energy::D_BREAK], 0.0);
+  EXPECT_GT(dis[Energy::D_ASPERITY], 0.0);
+  EXPECT_GT(dis[Energy::D_DAMPING], 0.0);
+  EXPECT_GT(dis[Energy::D_ROLL], 0.0);
+  EXPECT_GT(dis[Energy::D_SLIDE], 0.0);
+  EXPECT_GT(dis[Energy::D_TWIST], 0.0);
+}
+
+} // namespace
+
+TEST(PairThreads, TwoThreadsEqualTheSerialLoopBitForBit) { threaded_equals_serial(2); }
+
+TEST(PairThreads, FourThreadsEqualTheSerialLoopBitForBit) { threaded_equals_serial(4); }
+
+// More threads than atoms of the list, and one thread: run() falls back to what it can use.
+TEST(PairThreads, MoreThreadsThanAtomsAndOneThread)
+{
+  Cluster serial, threaded, one;
+  for (Cluster *c : {&serial, &threaded, &one}) {
+    c->nlocal = 3; // three local grains, the rest ghosts
+    c->build_list(5u);
+  }
+  serial.compute(1, false);
+  threaded.compute(64, false);
+  one.compute(0, false);
+  EXPECT_TRUE(same_state(serial, threaded));
+  EXPECT_TRUE(same_state(serial, one));
+  for (int s = 1; s <= 20; ++s) {
+    serial.step(1, s);
+    threaded.step(64, s);
+    ASSERT_TRUE(same_state(serial, threaded)) << "step " << s;
+  }
+}
