@@ -150,7 +150,9 @@ if(DUSTAGG_BUILD_TESTS)
       target_link_libraries(kernel_tests PRIVATE OpenMP::OpenMP_CXX)
     endif()
     include(GoogleTest)
-    gtest_discover_tests(kernel_tests)
+    # passive OpenMP waits: on a loaded machine spinning threads of the PairThreads tests
+    # would cost seconds (the tests compare results, not speed)
+    gtest_discover_tests(kernel_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive")
   else()
     message(STATUS "dustagg: GoogleTest not found, C++ kernel tests not built "
                    "(apt-get install libgtest-dev)")

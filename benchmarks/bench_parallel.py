@@ -1,0 +1,128 @@
+"""Parallel efficiency of pair jkr/dt at 10^4 monomers (issue 11, "Threads"): one collision on
+2 MPI ranks (domain decomposition, pair jkr/dt) and on 2 OpenMP threads (pair jkr/dt/omp,
+`-pk omp 2 -sf omp`: the pair's loop and LAMMPS' own /omp styles such as nve/sphere/omp and
+the threaded neighbour builds), each against the same serial run (1 rank, 1 thread, jkr/dt).
+
+Scene: two 5000-monomer BPCA aggregates (dustagg builders, seeds 11 and 12: bench_pair.py's
+collision_data scaled up) head-on at 1 m/s, placed just out of contact by
+dustagg.campaign.placement.collision_setup; inputs/aggregate_collision.in with its defaults
+(friction on: fix rolling/dt with all dofs, dt = the fix's recommended step, asperity and
+damping on). Every variant runs the same data file, dt and number of steps in its own `lmp`
+process (MPI needs mpirun); the variants alternate (serial, threads, ranks, serial, ...), and
+the rate is taken from LAMMPS' own "Loop time" (the run, not the start-up):
+
+    rate = atoms x steps / loop time [atom-steps/s],   efficiency_k = (rate_k / rate_1) / k
+
+with the median (and the min and max) over the repeats. The load average of the machine is
+printed with every run: on a shared machine the efficiency is a lower bound (another process
+on one of the cores slows the parallel runs more than the serial one).
+
+    .venv/bin/python benchmarks/bench_parallel.py [--repeats 3] [--steps 1000] [--data FILE]
+
+OMP_WAIT_POLICY is passive by default (--wait-policy active to change it): with spinning
+threads a loaded 2-core machine loses whole time slices at every barrier.
+"""
+
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from bench_pair import collision_data  # noqa: E402  (same placement, 5000 + 5000 monomers)
+from dustagg.decks import deck_path  # noqa: E402
+
+VENV = Path(sys.executable).parent  # the venv's bin (not resolved: python is a link)
+
+
+def loadavg():
+    return "%.2f %.2f %.2f" % os.getloadavg()
+
+
+def run(kind, data, steps, tmp, wait_policy):
+    """One run; returns (atoms, loop seconds, the log's 'CPU use' line)."""
+    log = tmp / f"{kind}.log"
+    lmp = [str(VENV / "lmp"), "-in", str(deck_path("aggregate_collision.in")), "-log", str(log),
+           "-screen", "none", "-var", "data", str(data), "-var", "nsteps", str(steps),
+           "-var", "every", str(steps), "-var", "final", str(tmp / "final.dump"),
+           "-var", "restart_out", str(tmp / "final.restart"),
+           "-var", "energies", str(tmp / f"{kind}.energies")]
+    lib = str(VENV.parent / "lib")  # the venv's MPICH (as scripts/test.sh sets it)
+    ld = os.environ.get("LD_LIBRARY_PATH")
+    env = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY=wait_policy,
+               LD_LIBRARY_PATH=lib + (":" + ld if ld else ""))
+    if kind == "threads2":
+        cmd = lmp + ["-pk", "omp", "2", "-sf", "omp"]
+    elif kind == "ranks2":
+        cmd = [str(VENV / "mpirun"), "-np", "2"] + lmp
+    else:
+        cmd = lmp
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tmp)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{kind}: lmp failed\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
+    text = log.read_text()
+    loops = re.findall(r"Loop time of (\S+) on \d+ procs for (\d+) steps with (\d+) atoms", text)
+    secs, nstep, atoms = [(float(a), int(b), int(c)) for a, b, c in loops if int(b) == steps][-1]
+    cpu = [l.strip() for l in text.splitlines() if "CPU use with" in l][-1]
+    if kind == "threads2":
+        assert "pair jkr/dt/omp" in text and "x 2 OpenMP threads" in cpu, "not the threaded pair"
+    return atoms, secs, cpu
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--data", type=Path, default=None,
+                    help="data file of the scene (default: built here, ~30 s)")
+    ap.add_argument("--wait-policy", default="passive", choices=["passive", "active"])
+    args = ap.parse_args()
+    kinds = ["serial", "threads2", "ranks2"]
+    k_of = {"serial": 1, "threads2": 2, "ranks2": 2}
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        data = args.data
+        if data is None:
+            data = tmp / "two_bpca5000.data"
+            collision_data(data, n=5000)
+        print(f"bench_parallel: {data.name}, {args.steps} steps per run, {args.repeats} repeats, "
+              f"OMP_WAIT_POLICY={args.wait_policy}, {os.cpu_count()} cores")
+        print(f"  {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}")
+        secs = {k: [] for k in kinds}
+        atoms = None
+        for r in range(args.repeats):
+            for kind in kinds:
+                before = loadavg()
+                n, s, cpu = run(kind, data, args.steps, tmp, args.wait_policy)
+                atoms = n
+                secs[kind].append(s)
+                print(f"  repeat {r + 1} {kind:9s} loop {s:8.3f} s  {n * args.steps / s:10.4g} "
+                      f"atom-steps/s  load before {before} after {loadavg()}  [{cpu}]",
+                      flush=True)
+    print(f"\n{atoms} atoms, {args.steps} steps; rate = atom-steps/s from LAMMPS' loop time")
+    print(f"{'variant':10s} {'median':>11s} {'min':>11s} {'max':>11s} {'efficiency':>11s}"
+          f" {'eff. range':>14s}")
+    rate = {k: [atoms * args.steps / s for s in secs[k]] for k in kinds}
+    r1 = statistics.median(rate["serial"])
+    for kind in kinds:
+        med = statistics.median(rate[kind])
+        k = k_of[kind]
+        eff = med / r1 / k
+        lo = min(rate[kind]) / max(rate["serial"]) / k
+        hi = max(rate[kind]) / min(rate["serial"]) / k
+        print(f"{kind:10s} {med:11.4g} {min(rate[kind]):11.4g} {max(rate[kind]):11.4g} "
+              f"{eff:11.3f} {lo:6.3f}..{hi:5.3f}")
+    print("efficiency = (median rate_k / median rate_serial) / k; eff. range: worst and best "
+          "pairing of the repeats")
+    print(f"load average at the end: {loadavg()}")
+
+
+if __name__ == "__main__":
+    main()
