@@ -399,19 +399,24 @@ class PairLoop {
 #endif
     for (int w; (w = next.fetch_add(1)) < nthreads;) {
       Worker &wk = workers[w];
-      wk.n = 0;
-      wk.max_a = wk.max_c = 0.0;
-      wk.marks = 0;
+      // counters in locals: the workers sit side by side in memory (no false sharing)
+      size_t n = 0;
+      double max_a = 0.0, max_c = 0.0;
+      long nmarks = 0;
       for (int ii = bounds[w]; ii < bounds[w + 1]; ++ii) {
         const int i = list.ilist[ii];
         const int *jlist = list.firstneigh[i];
         for (int jj = 0, jnum = list.numneigh[i]; jj < jnum; ++jj) {
-          if (wk.n == wk.out.size()) wk.out.resize(wk.out.empty() ? 256 : 2 * wk.out.size());
-          if (evaluate(hosts[w], at, st, i, jlist[jj] & list.mask, wk.out[wk.n], wk.rot,
-                       wk.max_a, wk.max_c, wk.marks))
-            ++wk.n;
+          if (n == wk.out.size()) wk.out.resize(wk.out.empty() ? 256 : 2 * wk.out.size());
+          if (evaluate(hosts[w], at, st, i, jlist[jj] & list.mask, wk.out[n], wk.rot, max_a,
+                       max_c, nmarks))
+            ++n;
         }
       }
+      wk.n = n;
+      wk.max_a = max_a;
+      wk.max_c = max_c;
+      wk.marks = nmarks;
     }
     for (int w = 0; w < nthreads; ++w) {
       Worker &wk = workers[w];
@@ -446,7 +451,7 @@ class PairLoop {
   unsigned step = 0;
   long marks = 0; // seen marks set by evaluate() since begin(), for the store at end()
   RotCache own;   // the serial loop's (and run()'s when single-threaded)
-  struct Worker { // one thread of run()
+  struct alignas(64) Worker { // one thread of run()
     RotCache rot;
     std::vector<PairOutcome> out;
     size_t n = 0;
