@@ -72,6 +72,7 @@ class FixRollingDT : public Fix {
     return c.p;
   }
   int cache_size() const { return ntypes1 * ntypes1; }
+  ParamCache *own_cache() { return cache.data(); } // the fix's (first thread, serial pair)
   // any other contact (walls): material m, radius R, the caller's cache entry
   const dustagg::friction::Params &params(const dustagg::MixedMaterial &m, double R,
                                           ParamCache &c)

@@ -191,7 +191,7 @@ inline double break_impulse(double mu, double vn, double u_prev, double f_prev,
 // the initial state (read_data, create_atoms, displace_atoms), not an event of the dynamics, so
 // it books no snap-in or asperity energy and gets no kick; its U is elastic energy from the
 // start. (Contacts restored by read_restart already exist.)
-inline Status evaluate_normal(const jkr::Material &mat, const jkr::Scales &s,
+DUSTAGG_ALWAYS_INLINE Status evaluate_normal(const jkr::Material &mat, const jkr::Scales &s,
                               const NormalOptions &opt, const Grains &g, bool exists, double *rec,
                               Result &res, bool initial = false)
 {

@@ -281,7 +281,7 @@ inline void init_wall(double *rec, const double *x, const double *nw, double ri)
 // no sqrt, sin or cos. The pair loop builds it once per grain and step and applies it to each
 // of the grain's contact pointers (rotate_by); orthonormal to round-off, so the pointers keep
 // unit length without rescaling.
-inline void rotation_matrix(const double *w, double dt, double *m)
+DUSTAGG_ALWAYS_INLINE void rotation_matrix(const double *w, double dt, double *m)
 {
   const double o[3] = {w[0] * dt, w[1] * dt, w[2] * dt};
   const double t2 = dot(o, o);
@@ -336,7 +336,7 @@ inline void rotate(double *n, const double *w, double dt)
 // when twisting is off.
 // `mi`, `mj`: the grains' rotation_matrix() of this step, when the host keeps them (else the
 // pointers are rotated one by one).
-inline void rotate_pair(const Params &p, double *rec, const double *nc, const double *wi,
+DUSTAGG_ALWAYS_INLINE void rotate_pair(const Params &p, double *rec, const double *nc, const double *wi,
                         const double *wj, double dt, const double *mi = nullptr,
                         const double *mj = nullptr)
 {
@@ -378,7 +378,7 @@ struct Displacements {
 //   xi = R (n_i + n_j).
 // zeta is evaluated as D - (D.n_c) n_c with D = r_i n_i - r_j n_j (the (r_i + r_j) n_c term
 // has no tangential part).
-inline Displacements pair_displacements(const double *rec, const double *nc, double ri,
+DUSTAGG_ALWAYS_INLINE Displacements pair_displacements(const double *rec, const double *nc, double ri,
                                         double rj, double R)
 {
   Displacements s;

@@ -229,21 +229,71 @@ class ContactKicks {
 // sum over pairs (forces, torques, energies, the kick list) and every error waits for commit().
 // So evaluate() may run on several threads at once, and commit() in the serial order of the
 // pairs gives the serial loop's results bit for bit (PairLoop::run).
+//
+// evaluate()'s outcome as it lies on the caller's stack: the force on i and x_i - x_j by value,
+// the torques, energies and a new record by pointer into the caller's Result and record
+// scratch. The serial loop commits it at once (nothing copied: the compiler keeps it in
+// registers, as the loop before the split did); the threaded loop stores it as a PairOutcome.
+struct PairView {
+  unsigned char kind; // PairOutcome::Kind
+  bool jlocal;
+  bool kick;     // ev holds a creation or break impulse for the kick list
+  bool friction; // friction events this step (e[D_ROLL..D_TWIST] to book)
+  int i, j;
+  int64_t tagi, tagj;
+  double w;              // this rank's share of the pair
+  double f[3];           // force on i (j gets -f)
+  const double *ti, *tj; // torques on i and j
+  double del[3];         // x_i - x_j
+  const double *e;       // Energy::COUNT channels
+  double *rec; // CREATED: the new record; START_OVERLAP: delta, delta0, r_i + r_j
+  // (kick: the impulse is in the caller's Event, apart: the view's address never escapes)
+};
+
+// A PairView with its own copies of what the view points to, for the threaded loop's lists.
 struct PairOutcome {
   enum Kind : unsigned char { CONTACT, CREATED, BROKEN, START_OVERLAP, ONE_SIDED };
   unsigned char kind;
   bool jlocal;
-  bool kick;     // ev holds a creation or break impulse for the kick list
-  bool friction; // friction events this step (res.e[D_ROLL..D_TWIST] to book)
+  bool kick;
+  bool friction;
   int i, j;
   int64_t tagi, tagj;
-  double w;             // this rank's share of the pair
-  double f[3];          // force on i (j gets -f)
-  double ti[3], tj[3];  // torques on i and j
-  double del[3];        // x_i - x_j
+  double w;
+  double f[3];
+  double ti[3], tj[3];
+  double del[3];
   double e[Energy::COUNT];
-  double rec[Record::SIZE]; // CREATED: the new record; START_OVERLAP: delta, delta0, r_i + r_j
+  double rec[Record::SIZE];
   ContactKicks::Event ev;
+
+  void store(const PairView &v, const ContactKicks::Event &event)
+  {
+    kind = v.kind;
+    jlocal = v.jlocal;
+    kick = v.kick;
+    friction = v.friction;
+    i = v.i;
+    j = v.j;
+    tagi = v.tagi;
+    tagj = v.tagj;
+    if (kind == START_OVERLAP) {
+      for (int k = 0; k < 3; ++k) rec[k] = v.rec[k];
+      return;
+    }
+    w = v.w;
+    if (kind == ONE_SIDED) return;
+    for (int k = 0; k < Energy::COUNT; ++k) e[k] = v.e[k];
+    if (kick) ev = event;
+    if (kind == BROKEN) return; // no force, torques or record
+    for (int k = 0; k < 3; ++k) {
+      f[k] = v.f[k];
+      ti[k] = v.ti[k];
+      tj[k] = v.tj[k];
+      del[k] = v.del[k];
+    }
+    if (kind == CREATED) std::memcpy(rec, v.rec, Record::SIZE * sizeof(double));
+  }
 };
 
 class PairLoop {
@@ -332,10 +382,14 @@ class PairLoop {
   template <class Host, class Tag>
   DUSTAGG_ALWAYS_INLINE bool pair(Host &host, const Atoms<Tag> &at, ContactStore &st, int i, int j, PairTally &out)
   {
-    PairOutcome o;
-    if (!evaluate(host, at, st, i, j, o, own, max_a_over_R, max_create_over_deltac, marks))
+    Result res;
+    double scratch[Record::SIZE];
+    PairView o;
+    ContactKicks::Event ev;
+    if (!evaluate(host, at, st, i, j, res, scratch, o, ev, own, max_a_over_R,
+                  max_create_over_deltac, marks))
       return false;
-    return commit(host, at, st, o, out);
+    return commit(host, at, st, o, ev, out);
   }
 
   // The whole half list between begin() and end(): every pair through pair(), `tally(i, j,
@@ -354,20 +408,41 @@ class PairLoop {
   void run(Host *hosts, int nthreads, const Atoms<Tag> &at, ContactStore &st, const HalfList &list,
            Tally &&tally)
   {
-    const int inum = list.inum;
-    if (nthreads > inum) nthreads = inum;
+    if (nthreads > list.inum) nthreads = list.inum;
+    if (nthreads > 1)
+      run_threads(hosts, nthreads, at, st, list, tally);
+    else
+      run_serial(hosts[0], at, st, list, tally);
+  }
+
+  // run() on one thread: pair() on each pair in the list's order. A host whose serial pair
+  // matters should call this rather than run(): GCC inlines the kernels into a unit's one pair
+  // evaluation as it did before the threaded loop existed, but with run_threads() beside it
+  // in the same unit its inlining choices change (evaluate_normal() or friction::rotate_pair()
+  // left out of line: +5-7 % instructions of the serial pair). So pair jkr/dt keeps the
+  // threaded loop in another unit (pair_jkr_dt_omp.cpp).
+  template <class Host, class Tag, class Tally>
+  DUSTAGG_ALWAYS_INLINE void run_serial(Host &host, const Atoms<Tag> &at, ContactStore &st,
+                                        const HalfList &list, Tally &&tally)
+  {
     PairTally t;
-    if (nthreads <= 1) {
-      for (int ii = 0; ii < inum; ++ii) {
-        const int i = list.ilist[ii];
-        const int *jlist = list.firstneigh[i];
-        for (int jj = 0, jnum = list.numneigh[i]; jj < jnum; ++jj) {
-          const int j = jlist[jj] & list.mask;
-          if (pair(hosts[0], at, st, i, j, t)) tally(i, j, t);
-        }
+    for (int ii = 0; ii < list.inum; ++ii) {
+      const int i = list.ilist[ii];
+      const int *jlist = list.firstneigh[i];
+      for (int jj = 0, jnum = list.numneigh[i]; jj < jnum; ++jj) {
+        const int j = jlist[jj] & list.mask;
+        if (pair(host, at, st, i, j, t)) tally(i, j, t);
       }
-      return;
     }
+  }
+
+  // run() on nthreads > 1 threads
+  template <class Host, class Tag, class Tally>
+  void run_threads(Host *hosts, int nthreads, const Atoms<Tag> &at,
+                                    ContactStore &st, const HalfList &list, Tally &tally)
+  {
+    const int inum = list.inum;
+    PairTally t;
     if ((int) workers.size() < nthreads) {
       const int nmax = own.allocated();
       workers.resize(nthreads);
@@ -407,10 +482,15 @@ class PairLoop {
         const int i = list.ilist[ii];
         const int *jlist = list.firstneigh[i];
         for (int jj = 0, jnum = list.numneigh[i]; jj < jnum; ++jj) {
+          Result res;
+          double scratch[Record::SIZE];
+          PairView v{}; // (GCC 12 cannot see that store() reads only what evaluate() set)
+          ContactKicks::Event ev;
+          if (!evaluate(hosts[w], at, st, i, jlist[jj] & list.mask, res, scratch, v, ev,
+                        wk.rot, max_a, max_c, nmarks))
+            continue;
           if (n == wk.out.size()) wk.out.resize(wk.out.empty() ? 256 : 2 * wk.out.size());
-          if (evaluate(hosts[w], at, st, i, jlist[jj] & list.mask, wk.out[n], wk.rot, max_a,
-                       max_c, nmarks))
-            ++n;
+          wk.out[n++].store(v, ev);
         }
       }
       wk.n = n;
@@ -425,25 +505,30 @@ class PairLoop {
       max_create_over_deltac = std::max(max_create_over_deltac, wk.max_c);
       for (size_t k = 0; k < wk.n; ++k) {
         const PairOutcome &o = wk.out[k];
-        if (commit(hosts[0], at, st, o, t)) tally(o.i, o.j, t);
+        if (commit(hosts[0], at, st, o, o.ev, t)) tally(o.i, o.j, t);
       }
     }
   }
 
+ public:
   // The evaluation of one pair (i local, j local or ghost): false when nothing is to commit
   // (beyond reach, apart). Writes only this contact's record on i and its mirror on j (and
   // their seen marks, counted in `nmarks`), the maxima and the rotation cache `rc`; the rest
-  // goes into `o` for commit().
+  // goes into `o` for commit(), which points into `res` and `scratch` (Record::SIZE: a new
+  // contact's record), both the caller's.
   template <class Host, class Tag>
   DUSTAGG_ALWAYS_INLINE bool evaluate(Host &host, const Atoms<Tag> &at, ContactStore &st, int i,
-                                      int j, PairOutcome &o, RotCache &rc, double &max_a,
+                                      int j, Result &res, double *scratch, PairView &o,
+                                      ContactKicks::Event &ev, RotCache &rc, double &max_a,
                                       double &max_c, long &nmarks);
 
-  // Applies one outcome of evaluate(): the store's new or removed slots, the kick list, the
-  // forces and torques, the energy books. Returns true when the pair interacted (out filled).
-  template <class Host, class Tag>
+  // Applies one outcome of evaluate() (a PairView, or its stored PairOutcome): the store's new
+  // or removed slots, the kick list, the forces and torques, the energy books. Returns true
+  // when the pair interacted (out filled).
+  template <class Host, class Tag, class Outcome>
   DUSTAGG_ALWAYS_INLINE bool commit(Host &host, const Atoms<Tag> &at, ContactStore &st,
-                                    const PairOutcome &o, PairTally &out);
+                                    const Outcome &o, const ContactKicks::Event &ev,
+                                    PairTally &out);
 
  private:
   bool stepping = true;
@@ -464,7 +549,8 @@ class PairLoop {
 
 template <class Host, class Tag>
 DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, ContactStore &st,
-                                              int i, int j, PairOutcome &o, RotCache &rc,
+                                              int i, int j, Result &res, double *scratch,
+                                              PairView &o, ContactKicks::Event &ev, RotCache &rc,
                                               double &max_a, double &max_c, long &nmarks)
 {
   double **x = at.x;
@@ -497,9 +583,8 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   g.mi = at.rmass[a];
   g.mj = at.rmass[b];
 
-  // a new contact's record is built in o.rec and stored by commit()
-  double *rec = si >= 0 ? st.record(i, si) : o.rec;
-  Result res;
+  // a new contact's record is built in the scratch and stored by commit()
+  double *rec = si >= 0 ? st.record(i, si) : scratch;
   const MixedMaterial &mm = mix[itype][jtype];
   const bool mono = g.ri == maxrad[itype] && g.rj == maxrad[jtype];
   jkr::Scales own_s; // polydisperse: this pair's scales; like grains use the type pair's
@@ -518,6 +603,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
     const double dcr = rec[Record::DELTA];
     if (!stepping && start_overlap > 0.0 && dcr > start_overlap * sc.delta0) {
       o.kind = PairOutcome::START_OVERLAP;
+      o.rec = scratch; // the new record is not stored
       o.rec[0] = dcr;
       o.rec[1] = sc.delta0;
       o.rec[2] = g.ri + g.rj;
@@ -538,12 +624,12 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   }
   o.friction = events != 0;
   o.w = jlocal ? 1.0 : 0.5; // this rank's share of the pair
-  for (int k = 0; k < Energy::COUNT; ++k) o.e[k] = res.e[k];
+  o.e = res.e;
 
   if (status == Status::BROKEN) {
     o.kind = PairOutcome::BROKEN;
     if (stepping) { // the break impulse after the loop books the normal part
-      ContactKicks::Event &e = o.ev;
+      ContactKicks::Event &e = ev;
       o.kick = true;
       e.a = a;
       e.b = b;
@@ -569,8 +655,9 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
 
   if (status == Status::CREATED) {
     o.kind = PairOutcome::CREATED;
+    o.rec = scratch;
     if (res.approach < 0.0) { // approaching: the creation impulse after the loop
-      ContactKicks::Event &e = o.ev;
+      ContactKicks::Event &e = ev;
       o.kick = true;
       e.a = a;
       e.b = b;
@@ -605,20 +692,18 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   o.f[0] = fi * res.f[0];
   o.f[1] = fi * res.f[1];
   o.f[2] = fi * res.f[2];
-  const double *ti = iu ? res.ti : res.tj, *tj = iu ? res.tj : res.ti;
-  for (int k = 0; k < 3; ++k) {
-    o.ti[k] = ti[k];
-    o.tj[k] = tj[k];
-  }
+  o.ti = iu ? res.ti : res.tj;
+  o.tj = iu ? res.tj : res.ti;
   o.del[0] = delx;
   o.del[1] = dely;
   o.del[2] = delz;
   return true;
 }
 
-template <class Host, class Tag>
+template <class Host, class Tag, class Outcome>
 DUSTAGG_ALWAYS_INLINE bool PairLoop::commit(Host &host, const Atoms<Tag> &at, ContactStore &st,
-                                            const PairOutcome &o, PairTally &out)
+                                            const Outcome &o, const ContactKicks::Event &ev,
+                                            PairTally &out)
 {
   const int i = o.i, j = o.j;
   const double w = o.w;
@@ -632,7 +717,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::commit(Host &host, const Atoms<Tag> &at, Co
     return false;
   case PairOutcome::BROKEN: {
     for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) dis[k] += w * o.e[k];
-    if (o.kick) kicks.add(o.ev);
+    if (o.kick) kicks.add(ev);
     else dis[Energy::D_BREAK] += w * o.e[Energy::D_BREAK];
     st.remove(i, st.find(i, o.tagj));
     if (o.jlocal) {
@@ -656,7 +741,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::commit(Host &host, const Atoms<Tag> &at, Co
       }
       std::memcpy(st.record(j, sj), o.rec, Record::SIZE * sizeof(double));
     }
-    if (o.kick) kicks.add(o.ev);
+    if (o.kick) kicks.add(ev);
     break;
   }
   default: break;

@@ -3,6 +3,7 @@
 ------------------------------------------------------------------------- */
 
 #include "pair_jkr_dt.h"
+#include "pair_jkr_dt_host.h"
 
 #include "fix_jkr_dt_store.h"
 #include "fix_rolling_dt.h"
@@ -261,44 +262,7 @@ double PairJKRDT::init_one(int i, int j)
 
 /* ---------------------------------------------------------------------- */
 
-namespace {
-// the hooks of the pair loop (kernels/pair_loop.h): friction parameters and error messages
-struct LoopHost {
-  PairJKRDT *pair;
-  MPI_Comm world;
-  FixRollingDT *rolling;
-  Error *error;
-  const tagint *tag;
-  double start_overlap;
-  // threads other than the first of pair jkr/dt/omp: their own cache of the friction
-  // parameters (the fix's cache is rebuilt on a change of radius; the parameters themselves
-  // are the same function of the type pair and the scales)
-  FixRollingDT::ParamCache *cache;
-  const dustagg::friction::Params *friction(int itype, int jtype, const dustagg::jkr::Scales &s)
-  {
-    if (!rolling) return nullptr;
-    return cache ? &rolling->pair_params(itype, jtype, s, cache)
-                 : &rolling->pair_params(itype, jtype, s);
-  }
-  // the messages are the kernel's (kernels/adapter.h), the same in every host
-  void start_overlap_error(int64_t ti, int64_t tj, double dcr, double delta0, double rsum)
-  {
-    error->one(FLERR, dustagg::adapter::start_overlap_message(ti, tj, dcr, delta0, rsum,
-                                                              start_overlap));
-  }
-  void capacity_error(int i)
-  {
-    error->one(FLERR, dustagg::adapter::capacity_message(tag[i], capacity));
-  }
-  void one_sided_error(int64_t ti, int64_t tj)
-  {
-    error->one(FLERR, dustagg::adapter::one_sided_message(ti, tj));
-  }
-  void sum_over_ranks(double *x, int n) { MPI_Allreduce(MPI_IN_PLACE, x, n, MPI_DOUBLE, MPI_SUM, world); }
-  void forward(double **, double *name) { pair->forward_kick_state(name); }
-  int capacity;
-};
-} // namespace
+using LoopHost = PairJKRDTLoopHost;
 
 void PairJKRDT::compute(int eflag, int vflag)
 {
@@ -318,11 +282,8 @@ void PairJKRDT::compute(int eflag, int vflag)
   // errors and kicks, the others only the friction parameters, each from its own cache
   const int nthreads = MAX(1, threads());
   const int ncache = rolling ? rolling->cache_size() : 0;
-  std::vector<FixRollingDT::ParamCache> caches((size_t) (nthreads - 1) * ncache);
-  std::vector<LoopHost> hosts(nthreads, LoopHost{this, world, rolling, error, at.tag,
-                                                 loop.start_overlap, nullptr, st.capacity()});
-  for (int t = 1; t < nthreads && ncache; ++t) hosts[t].cache = &caches[(size_t) (t - 1) * ncache];
-  LoopHost &host = hosts[0];
+  LoopHost host = {this, world, rolling, error, at.tag, loop.start_overlap,
+                   rolling ? rolling->own_cache() : nullptr, st.capacity()};
   loop.cutsq = cutsq;
   loop.mix = mix;
   loop.scale_max = scale_max;
@@ -331,9 +292,19 @@ void PairJKRDT::compute(int eflag, int vflag)
 
   const dustagg::PairLoop::HalfList hl = {list->inum, list->ilist, list->numneigh,
                                            list->firstneigh, NEIGHMASK};
-  loop.run(hosts.data(), nthreads, at, st, hl, [&](int i, int j, const dustagg::PairTally &t) {
-    if (evflag) ev_tally_xyz(i, j, nlocal, 0, t.eel, 0.0, t.fx, t.fy, t.fz, t.delx, t.dely, t.delz);
-  });
+  // the threaded loop lives in pair_jkr_dt_omp.cpp: a second instance of the pair evaluation
+  // in this unit would change the compiler's inlining of the serial loop (+6 % instructions)
+  if (nthreads > 1) {
+    std::vector<FixRollingDT::ParamCache> caches((size_t) (nthreads - 1) * ncache);
+    std::vector<LoopHost> hosts(nthreads, host);
+    for (int t = 1; t < nthreads && ncache; ++t)
+      hosts[t].cache = &caches[(size_t) (t - 1) * ncache];
+    threaded_loop(hosts.data(), nthreads, at, st, hl);
+  } else
+    loop.run_serial(host, at, st, hl, [&](int i, int j, const dustagg::PairTally &t) {
+      if (evflag)
+        ev_tally_xyz(i, j, nlocal, 0, t.eel, 0.0, t.fx, t.fy, t.fz, t.delx, t.dely, t.delz);
+    });
 
   // validity warnings: every 1000 steps and at the end of a run (collective)
   if (stepping && (update->ntimestep % 1000 == 0 || update->ntimestep == update->laststep) &&
@@ -342,6 +313,13 @@ void PairJKRDT::compute(int eflag, int vflag)
 
   // contacts not met in the loop booked as broken; asperity kicks applied
   loop.end(host, at, st);
+}
+
+// pair jkr/dt runs on one thread (threads() == 1): never called (pair jkr/dt/omp's)
+void PairJKRDT::threaded_loop(PairJKRDTLoopHost *, int, const dustagg::Atoms<tagint> &,
+                              dustagg::ContactStore &, const dustagg::PairLoop::HalfList &)
+{
+  error->all(FLERR, "pair jkr/dt: no threaded loop");
 }
 
 /* ---------------------------------------------------------------------- */

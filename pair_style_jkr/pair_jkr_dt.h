@@ -27,6 +27,7 @@ namespace LAMMPS_NS {
 
 class FixJKRDTStore;
 class FixRollingDT;
+struct PairJKRDTLoopHost; // pair_jkr_dt_host.h
 
 class PairJKRDT : public Pair {
  public:
@@ -75,6 +76,10 @@ class PairJKRDT : public Pair {
   void allocate();
   // threads of the neighbour loop (kernels/pair_loop.h PairLoop::run): 1, jkr/dt/omp more
   virtual int threads() { return 1; }
+  // the loop on threads() > 1 threads (pair jkr/dt/omp; hosts: one per thread)
+  virtual void threaded_loop(PairJKRDTLoopHost *hosts, int nthreads,
+                             const dustagg::Atoms<tagint> &at, dustagg::ContactStore &st,
+                             const dustagg::PairLoop::HalfList &list);
   void check_setup();
   void check_validity();
 };

@@ -11,6 +11,7 @@
 ------------------------------------------------------------------------- */
 
 #include "pair_jkr_dt_omp.h"
+#include "pair_jkr_dt_host.h"
 
 #include "comm.h"
 #include "error.h"
@@ -35,4 +36,16 @@ int PairJKRDTOMP::threads()
 #else
   return 1;
 #endif
+}
+
+// the loop of PairJKRDT::compute on nthreads threads (kernels/pair_loop.h PairLoop::run)
+void PairJKRDTOMP::threaded_loop(PairJKRDTLoopHost *hosts, int nthreads,
+                                 const dustagg::Atoms<tagint> &at, dustagg::ContactStore &st,
+                                 const dustagg::PairLoop::HalfList &list)
+{
+  const int nlocal = at.nlocal;
+  loop.run(hosts, nthreads, at, st, list, [&](int i, int j, const dustagg::PairTally &t) {
+    if (evflag)
+      ev_tally_xyz(i, j, nlocal, 0, t.eel, 0.0, t.fx, t.fy, t.fz, t.delx, t.dely, t.delz);
+  });
 }

@@ -27,6 +27,8 @@ class PairJKRDTOMP : public PairJKRDT {
 
  protected:
   int threads() override;
+  void threaded_loop(PairJKRDTLoopHost *hosts, int nthreads, const dustagg::Atoms<tagint> &at,
+                     dustagg::ContactStore &st, const dustagg::PairLoop::HalfList &list) override;
 };
 
 }    // namespace LAMMPS_NS
