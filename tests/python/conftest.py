@@ -111,3 +111,31 @@ def run_slurm_array(script, env, timeout):
         time.sleep(1)
     subprocess.run(["scancel", job])
     pytest.fail(f"SLURM array job {job} did not finish in {timeout} s")
+
+
+def write_agitated_bpca(path, n, r0, seed, velocity_seed, speed=0.1):
+    """A BPCA of ``n`` monomers (dustagg builder, ``seed``) whose monomers get random
+    velocities of ~``speed`` m/s (zero mean), written to ``path`` by LAMMPS' own write_data
+    (SI units, 0.6 um silica density); returns ``path``. Shared by the pair tests that compare
+    runs of one agitated aggregate (ranks, newton, restarts, threads)."""
+    from dustagg.aggregates.builders import build_bpca
+    from dustagg.plugin import new_lammps
+
+    agg = build_bpca(n, r0=r0, seed=seed)
+    vel = np.random.default_rng(velocity_seed).normal(0.0, speed, size=(n, 3))
+    vel -= vel.mean(axis=0)
+    lo, hi = agg.positions.min(axis=0) - 4 * r0, agg.positions.max(axis=0) + 4 * r0
+    lmp = new_lammps()
+    try:
+        for c in ["units si", "atom_style sphere", "atom_modify map array",
+                  f"region box block {lo[0]} {hi[0]} {lo[1]} {hi[1]} {lo[2]} {hi[2]}",
+                  "create_box 1 box"]:
+            lmp.command(c)
+        lmp.create_atoms(n, list(range(1, n + 1)), [1] * n, agg.positions.ravel().tolist(),
+                         vel.ravel().tolist())
+        lmp.command(f"set type 1 diameter {2 * r0}")
+        lmp.command("set type 1 density 2650")
+        lmp.command(f"write_data {path}")
+    finally:
+        lmp.close()
+    return path

@@ -28,29 +28,10 @@ STEPS = 3000
 @pytest.fixture(scope="module")
 def agitated(tmp_path_factory):
     """Data file of a BPCA (dustagg builder) whose monomers get random velocities of ~0.1 m/s."""
-    from dustagg.aggregates.builders import build_bpca
-    from dustagg.plugin import new_lammps
+    from conftest import write_agitated_bpca
 
-    agg = build_bpca(N, r0=R0, seed=5)
-    rng = np.random.default_rng(8)
-    vel = rng.normal(0.0, 0.1, size=(N, 3))
-    vel -= vel.mean(axis=0)
-    path = tmp_path_factory.mktemp("omp") / "bpca500.data"
-    lo, hi = agg.positions.min(axis=0) - 4 * R0, agg.positions.max(axis=0) + 4 * R0
-    lmp = new_lammps()
-    try:
-        for c in ["units si", "atom_style sphere", "atom_modify map array",
-                  f"region box block {lo[0]} {hi[0]} {lo[1]} {hi[1]} {lo[2]} {hi[2]}",
-                  "create_box 1 box"]:
-            lmp.command(c)
-        lmp.create_atoms(N, list(range(1, N + 1)), [1] * N, agg.positions.ravel().tolist(),
-                         vel.ravel().tolist())
-        lmp.command(f"set type 1 diameter {2 * R0}")
-        lmp.command("set type 1 density 2650")
-        lmp.command(f"write_data {path}")
-    finally:
-        lmp.close()
-    return path
+    return write_agitated_bpca(tmp_path_factory.mktemp("omp") / "bpca500.data", N, R0, seed=5,
+                               velocity_seed=8)
 
 
 def run(tmp, name, data=None, restart=None, nsteps=STEPS, restart_out=None, extra=(), np_=1):
