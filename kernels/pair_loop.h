@@ -626,29 +626,32 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   o.w = jlocal ? 1.0 : 0.5; // this rank's share of the pair
   o.e = res.e;
 
+  // the fields a creation and a break impulse share (ContactKicks resolves them)
+  auto kick_event = [&]() -> ContactKicks::Event & {
+    ContactKicks::Event &e = ev;
+    o.kick = true;
+    e.a = a;
+    e.b = b;
+    e.ta = iu ? tagi : tagj;
+    e.tb = iu ? tagj : tagi;
+    for (int k = 0; k < 3; ++k) e.nc[k] = res.nc[k];
+    e.w = o.w;
+    e.mat = &mm.jkr;
+    e.s = sc;
+    e.done = false;
+    return e;
+  };
   if (status == Status::BROKEN) {
     o.kind = PairOutcome::BROKEN;
     if (stepping) { // the break impulse after the loop books the normal part
-      ContactKicks::Event &e = ev;
-      o.kick = true;
-      e.a = a;
-      e.b = b;
-      e.ta = iu ? tagi : tagj;
-      e.tb = iu ? tagj : tagi;
+      ContactKicks::Event &e = kick_event();
       double vn = 0.0; // n_c and d as evaluate_normal() found them
-      for (int k = 0; k < 3; ++k) {
-        e.nc[k] = res.nc[k];
-        vn += (g.vi[k] - g.vj[k]) * e.nc[k];
-      }
+      for (int k = 0; k < 3; ++k) vn += (g.vi[k] - g.vj[k]) * e.nc[k];
       // minus the time since the surfaces passed -deltac
       e.when = vn > 0.0 ? (g.ri + g.rj - res.d + sc.deltac) / vn : 0.0;
-      e.w = o.w;
       e.breaking = true;
       e.u = rec[Record::U];
       e.fn = rec[Record::FN];
-      e.mat = &mm.jkr;
-      e.s = sc;
-      e.done = false;
     }
     return true;
   }
@@ -657,21 +660,11 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
     o.kind = PairOutcome::CREATED;
     o.rec = scratch;
     if (res.approach < 0.0) { // approaching: the creation impulse after the loop
-      ContactKicks::Event &e = ev;
-      o.kick = true;
-      e.a = a;
-      e.b = b;
-      e.ta = iu ? tagi : tagj;
-      e.tb = iu ? tagj : tagi;
+      ContactKicks::Event &e = kick_event();
       e.when = rec[Record::DELTA] / res.approach;
-      for (int k = 0; k < 3; ++k) e.nc[k] = res.nc[k];
-      e.w = o.w;
       e.u = res.e[Energy::NORMAL];
       e.fn = res.fn;
       e.breaking = false;
-      e.mat = &mm.jkr;
-      e.s = sc;
-      e.done = false;
     }
   } else {
     o.kind = PairOutcome::CONTACT;
