@@ -2,8 +2,12 @@
 # A single-node SLURM on this machine (for the campaign's SLURM array test and for trying the
 # SLURM launcher): installs Debian's slurm-wlm + munge if missing (needs root and apt), writes
 # a minimal /etc/slurm/slurm.conf naming this host as controller and only compute node, and
-# starts munged, slurmctld and slurmd. Idempotent: daemons already running are left alone,
-# and it returns once `sinfo` shows the node idle. Exit status 0 = SLURM usable.
+# starts munged, slurmctld and slurmd. Two partitions: `debug` (default, long batch work such as
+# a campaign's array) and `express` (short jobs, at most an hour), whose jobs suspend debug jobs
+# when the node is full and let them resume when done (preemption by partition PriorityTier):
+# the test suite submits to express, so it never waits behind a running campaign. Idempotent:
+# daemons already running are left alone, and it returns once `sinfo` shows the node up.
+# Exit status 0 = SLURM usable.
 set -euo pipefail
 
 log() { echo "start_slurm: $*" >&2; }
@@ -36,6 +40,8 @@ SlurmUser=root
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
+PreemptType=preempt/partition_prio
+PreemptMode=SUSPEND,GANG
 MpiDefault=none
 SlurmctldLogFile=/var/log/slurm/slurmctld.log
 SlurmdLogFile=/var/log/slurm/slurmd.log
@@ -48,7 +54,8 @@ SlurmdTimeout=30
 Waittime=0
 MaxArraySize=10001
 NodeName=${HOST} CPUs=${CPUS} RealMemory=${MEM} State=UNKNOWN
-PartitionName=debug Nodes=${HOST} Default=YES MaxTime=INFINITE State=UP OverSubscribe=YES
+PartitionName=debug Nodes=${HOST} Default=YES MaxTime=INFINITE State=UP OverSubscribe=FORCE:1 PriorityTier=1
+PartitionName=express Nodes=${HOST} Default=NO MaxTime=01:00:00 State=UP OverSubscribe=FORCE:1 PriorityTier=10
 EOF
 )
 if [ ! -f "$CONF" ] || [ "$(cat "$CONF")" != "$WANT" ]; then
