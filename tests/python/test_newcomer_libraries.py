@@ -62,3 +62,24 @@ def test_one_atomic_write_with_the_usual_file_mode(tmp_path):
     assert target.read_text() == '{\n  "x": 1\n}\n'
     assert stat.S_IMODE(target.stat().st_mode) == 0o666 & ~umask
     assert [p.name for p in tmp_path.iterdir()] == ["a.json"]
+
+
+def test_durable_writes_fsync_and_checkpoints_do_not(tmp_path, monkeypatch):
+    """atomic_write_* fsync the file and its folder by default; durable=False (a runner's
+    per-chunk checkpoint: Progress.checkpoint) writes the same complete file without them."""
+    from dustagg.campaign.campaign import Progress
+
+    calls = []
+    real = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(fd), real(fd)))
+    atomic.atomic_write_json(tmp_path / "d.json", {"x": 1})
+    assert len(calls) == 2  # the file, then its folder
+    calls.clear()
+    atomic.atomic_write_json(tmp_path / "n.json", {"x": 1}, durable=False)
+    assert calls == [] and (tmp_path / "n.json").read_text() == '{\n  "x": 1\n}\n'
+    (tmp_path / "r.restart").write_bytes(b"r")
+    prog = Progress(tmp_path / "progress.json")
+    prog.checkpoint("r.restart", step=5)
+    assert calls == [] and Progress.load(tmp_path / "progress.json").step == 5
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.json", "n.json", "progress.json",
+                                                          "r.restart"]

@@ -5,7 +5,10 @@ A file written with these helpers is either absent, the old version, or the comp
 version -- never half written -- even if the process is killed mid-write: the content goes to
 a temporary file in the same folder, is flushed and ``fsync``-ed, then renamed over the target
 with :func:`os.replace` (atomic on POSIX file systems). The folder is ``fsync``-ed afterwards
-so the rename itself survives a crash of the machine.
+so the rename itself survives a crash of the machine. ``durable=False`` skips the two fsyncs
+(the write is still atomic against a killed process, not against a crash of the machine):
+for files rewritten every few seconds whose loss in a machine crash costs only a recomputation,
+such as a run's per-chunk checkpoint, where the fsyncs cost more than the rest of the write.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ __all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "cano
            "json_safe"]
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, durable: bool = True) -> Path:
     """Write ``data`` to ``path`` atomically (temporary file + ``os.replace``).
 
     Parameters
@@ -30,6 +33,9 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         Target file; its folder must exist.
     data : bytes
         Complete new content.
+    durable : bool
+        ``fsync`` the file and its folder (default), so the new version survives a crash of
+        the machine; ``False``: atomic against a killed process only (see the module notes).
 
     Returns
     -------
@@ -48,7 +54,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the usual mode of a new file
@@ -59,6 +66,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         except FileNotFoundError:
             pass
         raise
+    if not durable:
+        return path
     try:
         dfd = os.open(folder, os.O_RDONLY)
     except OSError:  # pragma: no cover - platforms without directory fds
@@ -72,12 +81,14 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return path
 
 
-def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> Path:
+def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8",
+                      durable: bool = True) -> Path:
     """Write ``text`` to ``path`` atomically; see :func:`atomic_write_bytes`."""
-    return atomic_write_bytes(path, text.encode(encoding))
+    return atomic_write_bytes(path, text.encode(encoding), durable=durable)
 
 
-def atomic_write_json(path: str | os.PathLike, obj: Any, indent: int | None = 2) -> Path:
+def atomic_write_json(path: str | os.PathLike, obj: Any, indent: int | None = 2,
+                      durable: bool = True) -> Path:
     """Write ``obj`` as JSON (sorted keys, NaN/inf refused) to ``path`` atomically.
 
     Raises
@@ -92,7 +103,7 @@ def atomic_write_json(path: str | os.PathLike, obj: Any, indent: int | None = 2)
             f"atomic_write_json({str(path)!r}): {exc}; JSON has no NaN/Infinity -- store null "
             "instead"
         ) from None
-    return atomic_write_text(path, text + "\n")
+    return atomic_write_text(path, text + "\n", durable=durable)
 
 
 def json_safe(obj: Any) -> Any:

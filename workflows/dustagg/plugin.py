@@ -17,6 +17,7 @@ wrong results or crash.
 
 from __future__ import annotations
 
+import functools
 import os
 from importlib import resources
 from pathlib import Path
@@ -51,8 +52,10 @@ def built_for(folder: str | os.PathLike | None = None) -> str | None:
     return text or None
 
 
+@functools.lru_cache(maxsize=None)
 def installed_lammps() -> str | None:
-    """Version of the installed ``lammps`` distribution (``None`` if it is not a wheel)."""
+    """Version of the installed ``lammps`` distribution (``None`` if it is not a wheel); read
+    once per process (the metadata lookup costs ~3 ms, and a campaign opens LAMMPS per chunk)."""
     from importlib import metadata
 
     try:
@@ -100,9 +103,10 @@ def plugin_file() -> Path:
     return path
 
 
+@functools.lru_cache(maxsize=None)
 def _preload_mpi():
     """Load the ``mpich`` wheel's libmpi globally, so liblammps finds it without
-    ``LD_LIBRARY_PATH`` (the wheel's own ``lmp`` launcher does the same)."""
+    ``LD_LIBRARY_PATH`` (the wheel's own ``lmp`` launcher does the same); once per process."""
     import ctypes
     from importlib import metadata
 

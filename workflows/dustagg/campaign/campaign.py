@@ -132,10 +132,11 @@ class Progress:
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in self.FIELDS}
 
-    def save(self) -> None:
-        """Write the record atomically (updates the ``updated`` timestamp)."""
+    def save(self, durable: bool = True) -> None:
+        """Write the record atomically (updates the ``updated`` timestamp); ``durable=False``
+        without the fsyncs (:func:`dustagg.atomic.atomic_write_bytes`)."""
         self.updated = _now()
-        atomic_write_json(self.path, self.to_dict())
+        atomic_write_json(self.path, self.to_dict(), durable=durable)
 
     def checkpoint(self, restart_file, step: int | None = None, **info) -> None:
         """Record a restart file the runner has *completely written* (call after writing).
@@ -148,6 +149,12 @@ class Progress:
             Simulation step of the restart.
         **info
             Extra JSON-able information merged into ``info``.
+
+        Written atomically but not fsync-ed: a runner checkpoints every chunk (a few per
+        second for small collisions, where two fsyncs per chunk cost a tenth of the run), and
+        the restart files LAMMPS writes are not fsync-ed either; after a crash of the machine
+        a resume starts from the checkpoint that reached the disk (or falls back to the
+        previous kept chunk when the restart it names did not).
         """
         p = Path(restart_file)
         if p.is_absolute():
@@ -162,7 +169,7 @@ class Progress:
         self.last_restart = str(p)
         self.step = None if step is None else int(step)
         self.info.update(info)
-        self.save()
+        self.save(durable=False)
 
     def restart_path(self) -> Path | None:
         """Absolute path of :attr:`last_restart`, or None."""

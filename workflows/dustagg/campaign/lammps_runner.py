@@ -580,7 +580,7 @@ class LammpsRunner:
             if self.is_root:
                 atomic_write_text(Path(f"{stem}.cmd"), "cd " + shlex.quote(str(run_dir)) + " && "
                                   + shlex.join(self.engine.command_line(variables, files["log"]))
-                                  + "\n")
+                                  + "\n", durable=False)
             try:
                 self.engine.run_chunk(variables, files["log"])
             except RunnerError as exc:
