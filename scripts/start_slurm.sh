@@ -54,7 +54,7 @@ SlurmdTimeout=30
 Waittime=0
 MaxArraySize=10001
 NodeName=${HOST} CPUs=${CPUS} RealMemory=${MEM} State=UNKNOWN
-PartitionName=debug Nodes=${HOST} Default=YES MaxTime=INFINITE State=UP OverSubscribe=FORCE:1 PriorityTier=1
+PartitionName=debug Nodes=${HOST} Default=YES MaxTime=INFINITE State=UP OverSubscribe=NO PriorityTier=1
 PartitionName=express Nodes=${HOST} Default=NO MaxTime=01:00:00 State=UP OverSubscribe=FORCE:1 PriorityTier=10
 EOF
 )
