@@ -251,6 +251,11 @@ class ProjectedArea:
         return self._get("converged")
 
     @property
+    def areas(self) -> np.ndarray:
+        """Projected area of each orientation used (m^2); ``sigma`` is their mean."""
+        return self._get("areas")
+
+    @property
     def n_orientations(self) -> int:
         """Number of orientations used."""
         return self._get("n_orientations")
