@@ -34,6 +34,9 @@ def test_single_sphere():
         f"sphere: expected sigma = 4 pi = {4 * np.pi:.5f}, got {pa.sigma:.5f} +- {pa.sigma_err:.1e}"
     assert pa.converged and pa.sigma_err <= 0.003 * pa.sigma
     assert pa.elongation == pytest.approx(1.0, abs=1e-12)
+    # the areas of every orientation used: sigma is their mean, sigma_err their standard error
+    assert len(pa.areas) == pa.n_orientations and pa.areas.mean() == pa.sigma
+    assert pa.areas.std(ddof=1) / np.sqrt(len(pa.areas)) == pytest.approx(pa.sigma_err, rel=1e-12)
 
 
 def test_dimer_known_answers():
