@@ -3,9 +3,11 @@
 # SLURM launcher): installs Debian's slurm-wlm + munge if missing (needs root and apt), writes
 # a minimal /etc/slurm/slurm.conf naming this host as controller and only compute node, and
 # starts munged, slurmctld and slurmd. Two partitions: `debug` (default, long batch work such as
-# a campaign's array) and `express` (short jobs, at most an hour), whose jobs suspend debug jobs
-# when the node is full and let them resume when done (preemption by partition PriorityTier):
-# the test suite submits to express, so it never waits behind a running campaign. Idempotent:
+# a campaign's array), which may use as many CPUs as the machine has, and `express` (short
+# jobs, at most an hour), which has two CPUs more: the node is declared with nproc + 2 CPUs
+# (SlurmdParameters=config_overrides), so express jobs start at once beside a campaign that
+# fills the machine (the kernel shares the cores) instead of queueing behind it; the test
+# suite submits there. Idempotent:
 # daemons already running are left alone, and it returns once `sinfo` shows the node up.
 # Exit status 0 = SLURM usable.
 set -euo pipefail
@@ -40,8 +42,7 @@ SlurmUser=root
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
-PreemptType=preempt/partition_prio
-PreemptMode=SUSPEND,GANG
+SlurmdParameters=config_overrides
 MpiDefault=none
 SlurmctldLogFile=/var/log/slurm/slurmctld.log
 SlurmdLogFile=/var/log/slurm/slurmd.log
@@ -53,9 +54,9 @@ SlurmctldTimeout=30
 SlurmdTimeout=30
 Waittime=0
 MaxArraySize=10001
-NodeName=${HOST} CPUs=${CPUS} RealMemory=${MEM} State=UNKNOWN
-PartitionName=debug Nodes=${HOST} Default=YES MaxTime=INFINITE State=UP OverSubscribe=NO PriorityTier=1
-PartitionName=express Nodes=${HOST} Default=NO MaxTime=01:00:00 State=UP OverSubscribe=FORCE:1 PriorityTier=10
+NodeName=${HOST} CPUs=$((CPUS + 2)) RealMemory=${MEM} State=UNKNOWN
+PartitionName=debug Nodes=${HOST} Default=YES MaxTime=INFINITE State=UP MaxCPUsPerNode=${CPUS}
+PartitionName=express Nodes=${HOST} Default=NO MaxTime=01:00:00 State=UP PriorityTier=10
 EOF
 )
 if [ ! -f "$CONF" ] || [ "$(cat "$CONF")" != "$WANT" ]; then

@@ -96,13 +96,13 @@ def mpirun_exe():
 def run_slurm_array(script, env, timeout):
     """Submit a SLURM array script with sbatch to the ``express`` partition of
     scripts/start_slurm.sh and wait until its job has left the queue (scancel and fail after
-    `timeout` seconds). Returns the job id. Express jobs suspend the long jobs of the default
-    partition (a campaign running on the same node) instead of queueing behind them."""
+    `timeout` seconds). Returns the job id. Express jobs have CPUs of their own beside the
+    default partition's, so they do not queue behind a campaign running on the same node."""
     import subprocess
     import time
 
-    sub = subprocess.run(["sbatch", "--parsable", "--partition=express", str(script)], capture_output=True, text=True,
-                         env=env, timeout=30)
+    sub = subprocess.run(["sbatch", "--parsable", "--partition=express", str(script)],
+                         capture_output=True, text=True, env=env, timeout=30)
     assert sub.returncode == 0, sub.stderr
     job = sub.stdout.strip().split(";")[0]
     deadline = time.monotonic() + timeout
