@@ -80,8 +80,7 @@ def peak_mb(fn, *args):
 
 
 def _phi(agg, seed=0):
-    pa = ProjectedArea(rtol=0.005, seed=seed).compute(agg)
-    return float((agg.radii ** 3).sum() / pa.r_sigma ** 3)
+    return ProjectedArea(rtol=0.005, seed=seed).compute(agg).phi_sigma
 
 
 def study_conventions(seeds, n=1000):

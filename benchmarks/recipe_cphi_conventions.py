@@ -40,9 +40,7 @@ from dustagg.campaign.lammps_runner import read_final_dump  # noqa: E402
 def phi_conventions(x, r, seed):
     """(phi_sigma from the mean area, mean over orientations of phi_sigma) of spheres x, r."""
     pa = ProjectedArea(rtol=0.003, seed=seed, min_orientations=200).compute((x, r))
-    areas = pa.areas
-    vol = (r ** 3).sum()
-    return vol / (pa.sigma / np.pi) ** 1.5, float(np.mean(vol / (areas / np.pi) ** 1.5))
+    return pa.phi_sigma, float(np.mean((r ** 3).sum() / (pa.areas / np.pi) ** 1.5))
 
 
 def main(argv=None):

@@ -54,16 +54,9 @@ class FixRollingDT : public Fix {
   void *extract(const char *, int &) override;
 
   const dustagg::friction::Options &options() const { return opt; }
-  // grain-grain contact of types itype, jtype with the JKR scales s (of its reduced radius)
-  const dustagg::friction::Params &pair_params(int itype, int jtype,
-                                               const dustagg::jkr::Scales &s)
-  {
-    ParamCache &c = cache[itype * ntypes1 + jtype];
-    if (c.R != s.R) build(c, *mixed[itype * ntypes1 + jtype], s);
-    return c.p;
-  }
-  // the same from the caller's cache (cache_size() entries): one per thread of pair
-  // jkr/dt/omp, whose threads may not share the fix's
+  // grain-grain contact of types itype, jtype with the JKR scales s (of its reduced radius),
+  // from the cache `mine` (cache_size() entries): the fix's own_cache() for the serial pair,
+  // one per further thread of pair jkr/dt/omp, whose threads may not share the fix's
   const dustagg::friction::Params &pair_params(int itype, int jtype,
                                                const dustagg::jkr::Scales &s, ParamCache *mine)
   {

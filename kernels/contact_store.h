@@ -100,15 +100,9 @@ class ContactStore {
     if (nlocal > 0) std::memset(seen.data(), 0, (size_t) nlocal * maxc);
     nseen = 0;
   }
-  void mark(int i, int slot)
-  {
-    char &s = seen[(size_t) i * maxc + slot];
-    nseen += !s;
-    s = 1;
-  }
-  // mark() without the count of marked slots, for a loop on several threads (PairLoop::run):
-  // returns 1 when the slot was not marked yet; the caller adds the total by add_marks()
-  // before sweep_unseen()
+  // marks slot `slot` of atom i as evaluated this step; returns 1 when it was not marked yet.
+  // The store's count of marked slots is not touched, so that a loop on several threads
+  // (PairLoop::run) can mark: the caller adds the total by add_marks() before sweep_unseen()
   int mark_slot(int i, int slot)
   {
     char &s = seen[(size_t) i * maxc + slot];
@@ -117,6 +111,7 @@ class ContactStore {
     return fresh;
   }
   void add_marks(long n) { nseen += n; }
+  void mark(int i, int slot) { nseen += mark_slot(i, slot); } // both in one (one thread)
   // removes the records not evaluated this step (beyond the cutoff: broken, or partner gone),
   // booking their energy like a break; each atom holds half of a contact. Nothing to do (and
   // no pass over the slots) when every slot of the local atoms was marked or added this step.

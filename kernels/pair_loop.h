@@ -448,24 +448,19 @@ class PairLoop {
       workers.resize(nthreads);
       for (Worker &w : workers) w.rot.size(nmax); // new caches: stamps 0, never current
     }
-    // blocks of about equal work: prefix sums of the per-atom cost
-    bounds.resize(nthreads + 1);
-    double total = 0.0;
+    // blocks of about equal work: prefix sums of the per-atom cost, cut at k/nthreads of it
+    work.resize(inum + 1);
+    work[0] = 0.0;
     for (int ii = 0; ii < inum; ++ii) {
       const int i = list.ilist[ii];
-      total += list.numneigh[i] + 64.0 * st.count(i);
+      work[ii + 1] = work[ii] + list.numneigh[i] + 64.0 * st.count(i);
     }
-    {
-      double acc = 0.0;
-      int b = 1;
-      bounds[0] = 0;
-      for (int ii = 0; ii < inum && b < nthreads; ++ii) {
-        const int i = list.ilist[ii];
-        acc += list.numneigh[i] + 64.0 * st.count(i);
-        while (b < nthreads && acc >= total * b / nthreads) bounds[b++] = ii + 1;
-      }
-      while (b <= nthreads) bounds[b++] = inum;
-    }
+    bounds.resize(nthreads + 1);
+    bounds[0] = 0;
+    bounds[nthreads] = inum;
+    for (int b = 1; b < nthreads; ++b) // first ii whose prefix reaches b/nthreads of the total
+      bounds[b] = (int) (std::lower_bound(work.begin() + 1, work.end(),
+                                          work[inum] * b / nthreads) - work.begin());
     // the blocks are handed out by a counter, not by thread number: each is evaluated once
     // whatever team the OpenMP runtime forms (and whichever runtime: the host's may differ)
     std::atomic<int> next{0};
@@ -544,6 +539,7 @@ class PairLoop {
     long marks = 0;
   };
   std::vector<Worker> workers;
+  std::vector<double> work; // run_threads(): prefix sums of the per-atom cost
   std::vector<int> bounds;
 };
 

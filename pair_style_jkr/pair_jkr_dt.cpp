@@ -134,6 +134,7 @@ void PairJKRDT::coeff(int narg, char **arg)
 
 void PairJKRDT::init_style()
 {
+  thread_caches.clear();
   if (!atom->radius_flag || !atom->rmass_flag)
     error->all(FLERR, "pair jkr/dt: needs per-atom radius and mass (atom_style sphere)");
   if (!atom->omega_flag || !atom->torque_flag)
@@ -295,10 +296,11 @@ void PairJKRDT::compute(int eflag, int vflag)
   // the threaded loop lives in pair_jkr_dt_omp.cpp: a second instance of the pair evaluation
   // in this unit would change the compiler's inlining of the serial loop (+6 % instructions)
   if (nthreads > 1) {
-    std::vector<FixRollingDT::ParamCache> caches((size_t) (nthreads - 1) * ncache);
+    const size_t need = (size_t) (nthreads - 1) * ncache;
+    if (thread_caches.size() != need) thread_caches.assign(need, FixRollingDT::ParamCache());
     std::vector<LoopHost> hosts(nthreads, host);
     for (int t = 1; t < nthreads && ncache; ++t)
-      hosts[t].cache = &caches[(size_t) (t - 1) * ncache];
+      hosts[t].cache = &thread_caches[(size_t) (t - 1) * ncache];
     threaded_loop(hosts.data(), nthreads, at, st, hl);
   } else
     loop.run_serial(host, at, st, hl, [&](int i, int j, const dustagg::PairTally &t) {

@@ -17,16 +17,18 @@ PairStyle(jkr/dt,PairJKRDT);
 #define DUSTAGG_PAIR_JKR_DT_H
 
 #include "pair.h"
+#include "fix_rolling_dt.h" // FixRollingDT::ParamCache (the threads' caches)
 
 #include "adapter.h"
 #include "contact.h"
 #include "pair_loop.h"
 #include "material.h"
 
+#include <vector>
+
 namespace LAMMPS_NS {
 
 class FixJKRDTStore;
-class FixRollingDT;
 struct PairJKRDTLoopHost; // pair_jkr_dt_host.h
 
 class PairJKRDT : public Pair {
@@ -72,6 +74,9 @@ class PairJKRDT : public Pair {
   // the pair loop (kernels/pair_loop.h): normal options, start_overlap, validity maxima, kicks
   dustagg::PairLoop loop;
   double *fwd_name; // per-atom names sent with the velocities (forward_kick_state)
+  // friction-parameter caches of the threads after the first (pair jkr/dt/omp): kept from step
+  // to step, emptied at every init (a new fix rolling/dt or new coefficients)
+  std::vector<FixRollingDT::ParamCache> thread_caches;
 
   void allocate();
   // threads of the neighbour loop (kernels/pair_loop.h PairLoop::run): 1, jkr/dt/omp more

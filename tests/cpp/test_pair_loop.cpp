@@ -40,13 +40,7 @@ struct Scene {
   ContactStore store{8, IdCodec::BITS};
   PairLoop loop;
   MixedMaterial mm = mix(SILICA, SILICA);
-  MixedMaterial *mixrow[2];
-  MixedMaterial mixtab[2][2];
-  jkr::Scales sctab[2][2];
-  jkr::Scales *scrow[2];
-  double cut[2][2];
-  double *cutrow[2];
-  double maxrad[2] = {R0, R0};
+  test::TypeTables tables{mm, R0};
   Host host;
 
   explicit Scene(int n_) : n(n_), xs(3 * n_), vs(3 * n_), fs(3 * n_), ws(3 * n_), ts(3 * n_),
@@ -61,22 +55,7 @@ struct Scene {
       omega[i] = &ws[3 * i];
       torque[i] = &ts[3 * i];
     }
-    const jkr::Scales s = jkr::scales(mm.jkr, R0 / 2);
-    for (int a = 0; a < 2; ++a) {
-      for (int b = 0; b < 2; ++b) {
-        mixtab[a][b] = mm;
-        sctab[a][b] = s;
-        const double c = adapter::interaction_range(R0, R0, s); // as the hosts' init_one
-        cut[a][b] = c * c;
-      }
-      mixrow[a] = mixtab[a];
-      scrow[a] = sctab[a];
-      cutrow[a] = cut[a];
-    }
-    loop.cutsq = cutrow;
-    loop.mix = mixrow;
-    loop.scale_max = scrow;
-    loop.maxrad = maxrad;
+    tables.attach(loop);
     loop.opt.yh = YH;
     loop.opt.damping_scale = 0.0;
     store.grow(n);
@@ -86,7 +65,7 @@ struct Scene {
     return {x.data(), v.data(), f.data(), omega.data(), torque.data(), radius.data(),
             rmass.data(), type.data(), tag.data(), n};
   }
-  jkr::Scales scales() const { return sctab[1][1]; }
+  jkr::Scales scales() const { return tables.sctab[1][1]; }
   // one force evaluation over every pair, as the host's pair compute
   void compute(bool stepping, double dt)
   {

@@ -49,13 +49,7 @@ struct Cluster {
   ContactStore store{16, IdCodec::BITS};
   PairLoop loop;
   MixedMaterial mm = mix(test::SILICA, test::SILICA);
-  MixedMaterial mixtab[2][2];
-  MixedMaterial *mixrow[2];
-  jkr::Scales sctab[2][2];
-  jkr::Scales *scrow[2];
-  double cut[2][2];
-  double *cutrow[2];
-  double maxrad[2] = {R0, R0};
+  test::TypeTables tables{mm, R0};
   friction::Params fp;
   std::vector<FrictionHost> hosts;
   // half list
@@ -69,22 +63,8 @@ struct Cluster {
 
   Cluster()
   {
-    const jkr::Scales s = jkr::scales(mm.jkr, R0 / 2);
-    for (int a = 0; a < 2; ++a) {
-      for (int b = 0; b < 2; ++b) {
-        mixtab[a][b] = mm;
-        sctab[a][b] = s;
-        const double c = adapter::interaction_range(R0, R0, s);
-        cut[a][b] = c * c;
-      }
-      mixrow[a] = mixtab[a];
-      scrow[a] = sctab[a];
-      cutrow[a] = cut[a];
-    }
-    loop.cutsq = cutrow;
-    loop.mix = mixrow;
-    loop.scale_max = scrow;
-    loop.maxrad = maxrad;
+    tables.attach(loop);
+    const jkr::Scales s = tables.sctab[1][1];
     loop.opt.yh = YH;
     loop.opt.damping_scale = 1.0;
     friction::Options o;
@@ -155,7 +135,7 @@ struct Cluster {
     for (int i = 0; i < nlocal; ++i) ilist[i] = i;
     std::shuffle(ilist.begin(), ilist.end(), rng);
     std::vector<std::vector<int>> nb(nlocal);
-    const double c = std::sqrt(cut[1][1]) + skin;
+    const double c = std::sqrt(tables.cut[1][1]) + skin;
     for (int i = 0; i < nlocal; ++i)
       for (int j = i + 1; j < n; ++j) {
         double r2 = 0.0;

@@ -37,6 +37,9 @@ def test_single_sphere():
     # the areas of every orientation used: sigma is their mean, sigma_err their standard error
     assert len(pa.areas) == pa.n_orientations and pa.areas.mean() == pa.sigma
     assert pa.areas.std(ddof=1) / np.sqrt(len(pa.areas)) == pytest.approx(pa.sigma_err, rel=1e-12)
+    # phi_sigma of one sphere of radius 2: 8 / (sigma/pi)^(3/2), 1 to the area's error
+    assert pa.phi_sigma == pytest.approx(8.0 / (pa.sigma / np.pi) ** 1.5, rel=1e-12)
+    assert pa.phi_sigma == pytest.approx(1.0, abs=2 * 1.5 * pa.sigma_err / pa.sigma)
 
 
 def test_dimer_known_answers():

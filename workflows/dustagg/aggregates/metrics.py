@@ -220,6 +220,7 @@ class ProjectedArea:
                 converged = False
                 break
         self._res = dict(sigma=mean, sigma_err=err, n_orientations=m, converged=converged,
+                         volume_sum=float((r ** 3).sum()),
                          resolution=h, areas=np.array(areas), elongation=float(np.mean(ferets)),
                          elongation_err=float(np.std(ferets, ddof=1) / np.sqrt(m)),
                          rtol=self.rtol)
@@ -249,6 +250,11 @@ class ProjectedArea:
     def converged(self) -> bool:
         """Whether the target rtol was reached."""
         return self._get("converged")
+
+    @property
+    def phi_sigma(self) -> float:
+        """phi_sigma = sum r_i^3 / r_sigma^3 of the measured aggregate."""
+        return self._get("volume_sum") / self.r_sigma ** 3
 
     @property
     def areas(self) -> np.ndarray:
@@ -471,7 +477,7 @@ def measure(agg, rtol: float = 0.005, seed=0, contact_rtol: float = 1e-6,
     pa = ProjectedArea(rtol=rtol, seed=seed).compute((p, r))
     vsum = float((r ** 3).sum())
     rs = pa.r_sigma
-    phis = vsum / rs ** 3
+    phis = pa.phi_sigma
     ro = r_out((p, r))
     zbar, _ = coordination((p, r), contact_rtol)
     rm, phi, _ = density_profile((p, r), profile_bins)

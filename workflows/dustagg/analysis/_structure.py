@@ -66,5 +66,5 @@ def fragment_structure(positions, radii, n_orientations: int = 200, seed=0) -> d
     n_or = max(2, int(n_orientations))
     area = mod.ProjectedArea(min_orientations=n_or, max_orientations=n_or,
                              batch=min(16, n_or), seed=seed).compute((p, r))
-    phi_sigma = float((r ** 3).sum() / area.r_sigma ** 3)
+    phi_sigma = area.phi_sigma
     return {"phi_sigma": phi_sigma, "R_out": float(rout((p, r))), "Rg": float(rg((p, r)))}

@@ -234,8 +234,7 @@ def relaxed(agg, material: Material):
 def _phi_sigma(agg, seed) -> float:
     from ..aggregates.metrics import ProjectedArea
 
-    pa = ProjectedArea(rtol=0.01, seed=seed).compute(agg)
-    return float((agg.radii ** 3).sum() / pa.r_sigma ** 3)
+    return ProjectedArea(rtol=0.01, seed=seed).compute(agg).phi_sigma
 
 
 def collision_setup(sp: dict, gap: float | None = None) -> CollisionSetup:

@@ -64,8 +64,7 @@ class PhiFamily:
 
 
 def _phi_sigma(agg, rtol_area):
-    pa = ProjectedArea(rtol=rtol_area, seed=0).compute(agg)
-    return float((agg.radii ** 3).sum() / pa.r_sigma ** 3)
+    return ProjectedArea(rtol=rtol_area, seed=0).compute(agg).phi_sigma
 
 
 def build_phi_family(n: int, phi_sigma: float, *, family: str = "tunable-pca",
