@@ -243,17 +243,22 @@ def test_fragment_laws_fitted_from_records():
 
 def test_the_recipe_study_preset_is_the_study_recipe(tmp_path):
     """presets/pd09_grid.json runs the model on the recipe of the project's recipe study: its
-    recipe file is the one `dustagg recipe-study tables` wrote for the complete global grid
-    (data/recipe-study/grid/tables/recipe.json, byte for byte), it names every cell with 6 b and
-    6 orientations, and the config (sha256 included) builds a model."""
+    recipe file is the one `dustagg recipe-study recipe` wrote from the complete global grid's
+    and the local study's tables (data/recipe-study/recipe.json, byte for byte), it names every
+    cell with 6 b and 6 orientations (36 global, 24 local), the model uses its local tables
+    (missing_local = "error", the default), and the config (sha256 included) builds a model."""
     shipped = PRESETS / "recipe_pd09_grid.json"
-    tables = Path(__file__).resolve().parents[2] / "data/recipe-study/grid/tables/recipe.json"
+    tables = Path(__file__).resolve().parents[2] / "data/recipe-study/recipe.json"
     assert shipped.read_bytes() == tables.read_bytes(), (
         "presets/recipe_pd09_grid.json differs from the study's recipe: copy "
-        "data/recipe-study/grid/tables/recipe.json and update the sha256 in pd09_grid.json")
+        "data/recipe-study/recipe.json and update the sha256 in pd09_grid.json")
     prov = json.loads(shipped.read_text())["provenance"]
     assert prov["complete"] and prov["study"] == "pd09-global"
-    assert len(prov["cells"]) == 36 and all(c["n_orientations"] == 6 and len(c["b_grid"]) == 6
-                                            for c in prov["cells"])
+    assert prov["local_study"] == "pd09-local"
+    assert all(c["n_orientations"] == 6 and len(c["b_grid"]) == 6 for c in prov["cells"])
+    assert sum(c["regime"] == "global" for c in prov["cells"]) == 36
+    assert sum(c["regime"] == "local" for c in prov["cells"]) == 24
+    cfg = json.loads((PRESETS / "pd09_grid.json").read_text())
+    assert cfg["recipe"].get("missing_local", "error") == "error"
     model = prepare(PRESETS / "pd09_grid.json", tmp_path / "out")
-    assert model is not None
+    assert model.recipe_report["local_table"] is True

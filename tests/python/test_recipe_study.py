@@ -4,10 +4,12 @@ The table code is checked against a hand-made set of records whose every expecte
 worked out by hand in the comments (ring weights of b/b_max = 0, 0.5: ring edges 0, 0.25, 1,
 w = 0.0625, 0.9375)."""
 
+import json
 import math
 
 import pytest
 
+from dustagg.atomic import json_safe
 from dustagg.analysis.record import CollisionRecord, write_record_tables
 from dustagg.analysis.recipe_study import (STUDY_RING_WEIGHTS, published_values, study_tables,
                                            write_study_index, write_study_report)
@@ -20,14 +22,16 @@ M0 = 1e-15
 FAM = 0.155
 
 
-def _rec(rid, sizes, b, seed, energy, phi1, frag_phi=(), miss=False):
-    """A record of N1 = N2 = sum(sizes)/2; frag_phi: phi_sigma of the first fragments."""
+def _rec(rid, sizes, b, seed, energy, phi1, frag_phi=(), miss=False, n2=None, phi2=None):
+    """A record of N1 = N2 = sum(sizes)/2 (or N2 = n2, N1 the rest); frag_phi: phi_sigma of
+    the first fragments; E = energy N E_br."""
     n = sum(sizes)
+    n1, n2 = (n // 2, n // 2) if n2 is None else (n - n2, n2)
     frags = [{"index": i, "n": sizes[i], "mass": sizes[i] * M0, "phi_sigma": p,
               "R_out": 1e-6, "Rg": 1e-6, "coordination": 2.0} for i, p in enumerate(frag_phi)]
     return CollisionRecord(
         run_id=rid, material="silica", E_br_convention="a", E_roll=1e-16, E_br=1e-16,
-        N1=n // 2, N2=n // 2, phi_sigma_1=phi1, phi_sigma_2=phi1, b_over_bmax=b, dv=1.0,
+        N1=n1, N2=n2, phi_sigma_1=phi1, phi_sigma_2=phi1 if phi2 is None else phi2, b_over_bmax=b, dv=1.0,
         E=energy * n * 1e-16, orientation_seed=seed, miss=miss,
         fragment_masses=[s * M0 for s in sizes], fragment_sizes=list(sizes), fragments=frags,
         dissipated={}, extra={"stop": "miss" if miss else "settled", "settled": True})
@@ -259,6 +263,62 @@ def test_study_recipe_from_the_tables(tmp_path):
     assert nodes["parameters"]["M_G"][0, 0] == pytest.approx(47 / 85, abs=1e-12)
     assert nodes["parameters"]["q"][1, 0] == pytest.approx(1.0, abs=1e-6)
     assert back.provenance["complete"] is False and back.provenance["n_collisions"] == 6
+
+
+def _local_study():
+    """The global hand-made study plus a local one: a 20-monomer target (phi 0.10) hit by one
+    monomer at E/(N_mu E_br) = 0.92 (it sticks) and 3.66 (three monomers ejected)."""
+    recs, index = _study()
+    for rid, energy, sizes, phi in (("l1", 0.92, [21], 0.11), ("l2", 3.66, [18, 1, 1, 1], 0.12)):
+        # E = eps N_mu E_br = (energy 20/21^2) N E_br
+        recs.append(_rec(rid, sizes, 0.0, 0, energy * 20 / 21 ** 2, 0.10, [phi], n2=1, phi2=1.0))
+        index[rid] = {"run_id": rid, "study": "pd09-local", "family": 0.10, "energy": energy,
+                      "b_over_bmax": 0.0, "orientation_seed": 0}
+    return recs, index
+
+
+def test_study_recipe_has_the_local_tables(tmp_path):
+    """study_recipe takes the local study's rows into the recipe's local regime: energy axis
+    E/(N_mu E_br), the target's phi_sigma, f_pwl as ejecta per reduced mass (3 ejected monomers
+    / m_mu = 20/21: 3.15); local=False leaves them out, local=True without rows is an error; the
+    `recipe-study recipe` command builds the same file from the tables.json of two folders."""
+    from dustagg.analysis._errors import AnalysisError
+    from dustagg.analysis.recipe import Recipe
+    from dustagg.analysis.recipe_study import recipe_from_tables, study_recipe
+
+    recs, index = _local_study()
+    t = study_tables(recs, index)
+    loc = [r for r in t["b_averaged"] if r["study"] == "pd09-local"]
+    assert [r["ejecta_per_projectile"] for r in loc] == pytest.approx([0.0, 3.0], abs=1e-12)
+    rec = study_recipe(t)
+    assert rec.local_ejecta == "m_mu" and set(rec.regimes) == {"global", "local"}
+    back = Recipe.load(rec.save(tmp_path / "recipe.json"))
+    nodes = back.nodes("local", "fragmentation")
+    assert [a["name"] for a in nodes["axes"]] == ["E_over_Nmu_Ebr", "phi_sigma"]
+    assert nodes["axes"][0]["values"].tolist() == pytest.approx([0.92, 3.66], rel=1e-12)
+    assert nodes["axes"][1]["values"].tolist() == pytest.approx([0.10])
+    assert nodes["parameters"]["f_pwl"][:, 0].tolist() == pytest.approx([0.0, 3.15], abs=1e-12)
+    comp = back.nodes("local", "compaction")
+    assert comp["axes"][0]["name"] == "E_over_N_Eroll"
+    assert comp["parameters"]["C_phi"][:, 0].tolist() == pytest.approx(
+        [r["C_phi"] for r in loc], abs=1e-12)
+    assert sorted({c["regime"] for c in back.provenance["cells"]}) == ["global", "local"]
+    assert back.provenance["local_study"] == "pd09-local"
+    assert back.provenance["n_collisions"] == 8
+    assert set(study_recipe(t, local=False).regimes) == {"global"}
+    with pytest.raises(AnalysisError, match="no rows of study 'pd09-local'"):
+        study_recipe(study_tables(*_study()), local=True)
+    # from two tables folders, as the shipped recipe is made
+    for name, study in (("g", "pd09-global"), ("l", "pd09-local")):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "tables.json").write_text(json.dumps(
+            json_safe({"b_averaged": [r for r in t["b_averaged"] if r["study"] == study]})))
+    assert main(["recipe-study", "recipe", str(tmp_path / "g"), str(tmp_path / "l"),
+                 "--out", str(tmp_path / "two.json")]) == 0
+    assert Recipe.load(tmp_path / "two.json").to_dict()["regimes"] == back.to_dict()["regimes"]
+    with pytest.raises(AnalysisError, match="more than one source"):
+        recipe_from_tables([tmp_path / "g", tmp_path / "g"], tmp_path / "dup.json")
+    assert not (tmp_path / "dup.json").exists()
 
 
 def test_misses_as_fragments_by_hand():

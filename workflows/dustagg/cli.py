@@ -23,7 +23,7 @@ from . import __version__
 COMMAND_MODULES = [
     "dustagg.aggregates.commands",      # build, measure, render
     "dustagg.campaign.cli",             # campaign (run, ensemble, slurm, status, analyse), demo
-    "dustagg.campaign.recipe_study",    # recipe-study (spec, export, tables)
+    "dustagg.campaign.recipe_study",    # recipe-study (spec, export, tables, recipe)
     "dustagg.material.cli",             # material (stick, damping, sound, compress)
     "dustagg.coagulation.cli",          # coagulate (run, plot, study, verify, recipe, ...)
 ]

@@ -421,25 +421,64 @@ def code_versions(records: Sequence[CollisionRecord]) -> dict:
     return dict(sorted(counts.items()))
 
 
-def study_recipe(tables: dict, study: str = "pd09-global"):
-    """A :class:`~.recipe.Recipe` (global regime) from the b-averaged rows of ``study``, each
-    family at its measured φσ,ini (``Recipe.from_statistics``: the rows must fill the
-    (energy, family) grid). Its provenance says how many collisions, orientations and b
-    nodes each cell holds and whether the grid is the full study (6 b, 6 orientations)."""
+def study_recipe(tables: dict, study: str = "pd09-global", local_study: str = "pd09-local",
+                 local: bool | None = None):
+    """A :class:`~.recipe.Recipe` from the b-averaged rows of ``study`` (global regime) and,
+    where ``tables`` hold rows of ``local_study``, of the local regime (``local``: None = when
+    present, True = required, False = global only); each family at its measured φσ,ini
+    (``Recipe.from_statistics``: each regime's rows must fill its (energy, family) grid; the
+    local f_pwl becomes ejecta per reduced mass). Its provenance says, per cell and regime, how
+    many collisions, hits, orientations and b nodes it holds and whether the grid is the full
+    study (6 b, 6 orientations)."""
     from .recipe import Recipe
 
-    rows = [dict(r, phi_sigma_initial=r["phi_sigma_ini"]) for r in tables["b_averaged"]
-            if r["study"] == study]
+    def rows_of(name):
+        return [dict(r, phi_sigma_initial=r["phi_sigma_ini"]) for r in tables["b_averaged"]
+                if r["study"] == name]
+
+    rows = rows_of(study)
     if not rows:
         raise AnalysisError(f"study_recipe: no rows of study {study!r}")
-    full = all(r["n_orientations"] == 6 and len(r["b_grid"]) == 6 for r in rows)
-    prov = {"study": study, "source": "dustagg recipe-study tables (docs/recipe-study.md)",
-            "complete": full, "n_collisions": int(sum(r["n_collisions"] for r in rows)),
-            "cells": [{"family": r["family"], "energy": r["energy"],
-                       "n_collisions": r["n_collisions"], "n_orientations": r["n_orientations"],
-                       "b_grid": r["b_grid"]} for r in rows]}
-    conv = sorted({r["E_br_convention"] for r in rows})
-    return Recipe.from_statistics(rows, E_br_convention=conv[0], provenance=prov)
+    loc = rows_of(local_study) if local is not False else []
+    if local and not loc:
+        raise AnalysisError(f"study_recipe: local = True but no rows of study {local_study!r}")
+    both = rows + loc
+    full = all(r["n_orientations"] == 6 and len(r["b_grid"]) == 6 for r in both)
+    prov = {"study": study, "local_study": local_study if loc else None,
+            "source": "dustagg recipe-study tables (docs/recipe-study.md)",
+            "complete": full, "n_collisions": int(sum(r["n_collisions"] for r in both)),
+            "cells": [{"regime": "local" if r["study"] == local_study else "global",
+                       "family": r["family"], "energy": r["energy"],
+                       "n_collisions": r["n_collisions"], "n_hits": r.get("n_hits"),
+                       "n_orientations": r["n_orientations"], "b_grid": r["b_grid"]}
+                      for r in both]}
+    conv = sorted({r["E_br_convention"] for r in both})
+    if len(conv) != 1:
+        raise AnalysisError(f"study_recipe: rows use E_br conventions {conv}; a recipe has one")
+    return Recipe.from_statistics(rows, E_br_convention=conv[0], local_rows=loc or None,
+                                  provenance=prov)
+
+
+def recipe_from_tables(sources: Sequence, out, local: bool | None = None) -> tuple[Path, str]:
+    """The study recipe of the ``tables.json`` in each source folder (``dustagg recipe-study
+    tables`` output, e.g. the global and the local study's), saved to ``out``; returns
+    ``(path, sha256)``."""
+    import hashlib
+
+    rows = []
+    for s in sources:
+        f = Path(s) / "tables.json" if Path(s).is_dir() else Path(s)
+        if not f.is_file():
+            raise AnalysisError(f"recipe-study recipe: {s} has no tables.json (write it with "
+                                "`dustagg recipe-study tables`)")
+        rows += json.loads(f.read_text())["b_averaged"]
+    keys = [(r["study"], r["family"], r["energy"]) for r in rows]
+    dup = sorted({k for k in keys if keys.count(k) > 1})
+    if dup:
+        raise AnalysisError(f"recipe-study recipe: cells {dup[:3]} occur in more than one "
+                            "source; give each study's tables once")
+    path = study_recipe({"b_averaged": rows}, local=local).save(Path(out))
+    return path, hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 # ------------------------------------------------------------------------------ output

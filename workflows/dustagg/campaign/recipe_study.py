@@ -231,8 +231,17 @@ def _cmd_tables(args):
     return 0
 
 
+def _cmd_recipe(args):
+    from ..analysis.recipe_study import recipe_from_tables
+
+    local = {"auto": None, "require": True, "none": False}[args.local]
+    path, sha = recipe_from_tables(args.sources, args.out, local=local)
+    print(f"wrote {path}\nsha256 {sha}")
+    return 0
+
+
 def register(subparsers):
-    """Add ``recipe-study`` (spec, export, tables) to the dustagg CLI."""
+    """Add ``recipe-study`` (spec, export, tables, recipe) to the dustagg CLI."""
     p = subparsers.add_parser(
         "recipe-study", help="the Paszun & Dominik 2009 recipe study: specs and tables",
         description="Specs of the Paszun & Dominik 2009 parameter study (global: 4 families x "
@@ -275,3 +284,13 @@ def register(subparsers):
                         "aggregates) instead of leaving it out of the fragment statistics; a "
                         "test of the publication's averaging, not the project's definition")
     t.set_defaults(func=_cmd_tables, command_label="dustagg recipe-study tables")
+
+    r = sub.add_parser("recipe", help="the study's recipe (global and local tables) from the "
+                                      "tables.json of `tables` runs, with its sha256")
+    r.add_argument("sources", nargs="+", help="folders (or files) with tables.json, e.g. the "
+                                              "global and the local study's")
+    r.add_argument("--out", required=True, help="recipe JSON to write")
+    r.add_argument("--local", choices=("auto", "require", "none"), default="auto",
+                   help="local tables: when the sources have local rows (auto, default), "
+                        "required, or left out")
+    r.set_defaults(func=_cmd_recipe, command_label="dustagg recipe-study recipe")
