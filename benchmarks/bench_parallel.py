@@ -46,8 +46,20 @@ def loadavg():
     return "%.2f %.2f %.2f" % os.getloadavg()
 
 
+def breakdown(text):
+    """LAMMPS' "MPI task timing breakdown" of the last run in a log: section -> avg seconds."""
+    table = text[text.rindex("MPI task timing breakdown"):]
+    out = {}
+    for line in table.splitlines()[3:]:
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) < 6:
+            break
+        out[cells[0]] = float(cells[2])
+    return out
+
+
 def run(kind, data, steps, tmp, wait_policy):
-    """One run; returns (atoms, loop seconds, the log's 'CPU use' line)."""
+    """One run; returns (atoms, loop seconds, the log's 'CPU use' line, the breakdown)."""
     log = tmp / f"{kind}.log"
     lmp = [str(VENV / "lmp"), "-in", str(deck_path("aggregate_collision.in")), "-log", str(log),
            "-screen", "none", "-var", "data", str(data), "-var", "nsteps", str(steps),
@@ -73,7 +85,7 @@ def run(kind, data, steps, tmp, wait_policy):
     cpu = [l.strip() for l in text.splitlines() if "CPU use with" in l][-1]
     if kind == "threads2":
         assert "pair jkr/dt/omp" in text and "x 2 OpenMP threads" in cpu, "not the threaded pair"
-    return atoms, secs, cpu
+    return atoms, secs, cpu, breakdown(text)
 
 
 def main():
@@ -96,13 +108,15 @@ def main():
               f"OMP_WAIT_POLICY={args.wait_policy}, {os.cpu_count()} cores")
         print(f"  {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}")
         secs = {k: [] for k in kinds}
+        parts = {k: [] for k in kinds}
         atoms = None
         for r in range(args.repeats):
             for kind in kinds:
                 before = loadavg()
-                n, s, cpu = run(kind, data, args.steps, tmp, args.wait_policy)
+                n, s, cpu, bd = run(kind, data, args.steps, tmp, args.wait_policy)
                 atoms = n
                 secs[kind].append(s)
+                parts[kind].append(bd)
                 print(f"  repeat {r + 1} {kind:9s} loop {s:8.3f} s  {n * args.steps / s:10.4g} "
                       f"atom-steps/s  load before {before} after {loadavg()}  [{cpu}]",
                       flush=True)
@@ -122,6 +136,16 @@ def main():
     print("efficiency = (median rate_k / median rate_serial) / k; eff. range: worst and best "
           "pairing of the repeats")
     print(f"load average at the end: {loadavg()}")
+    # where the time goes: LAMMPS' timing sections (avg over ranks), medians over the repeats
+    names = list(parts["serial"][0])
+    print(f"\nLAMMPS timing sections [s], median over the repeats; speed-up = serial / variant")
+    print(f"{'section':8s}" + "".join(f" {k:>10s}" for k in kinds)
+          + "".join(f" {'x ' + k:>12s}" for k in kinds[1:]))
+    for name in names:
+        med = {k: statistics.median(p.get(name, 0.0) for p in parts[k]) for k in kinds}
+        print(f"{name:8s}" + "".join(f" {med[k]:10.4f}" for k in kinds)
+              + "".join(f" {med['serial'] / med[k] if med[k] > 0 else float('nan'):12.2f}"
+                        for k in kinds[1:]))
 
 
 if __name__ == "__main__":

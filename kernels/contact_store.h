@@ -17,9 +17,32 @@
 
 #include <cstdint>
 #include <cstring>
+#include <memory>
+#include <new>
+#include <utility>
 #include <vector>
 
 namespace dustagg {
+
+// An allocator whose resize() leaves new elements default-initialised (for double, char and
+// int64_t: no write at all), so that a vector of capacity slots costs only the pages it uses.
+// The contact store reads a slot only below its atom's count, so its slots need no zeros; a
+// host grows the store to LAMMPS' atom->nmax (16384 atoms at first: with 16 slots 31 MB that
+// std::vector would zero, ~5 ms at every start of a small run).
+template <class T> struct DefaultInitAllocator : std::allocator<T> {
+  template <class U> struct rebind {
+    using other = DefaultInitAllocator<U>;
+  };
+  using std::allocator<T>::allocator;
+  DefaultInitAllocator() = default;
+  template <class U> DefaultInitAllocator(const DefaultInitAllocator<U> &) noexcept {}
+  template <class U> void construct(U *p) noexcept { ::new (static_cast<void *>(p)) U; }
+  template <class U, class... Args> void construct(U *p, Args &&...args)
+  {
+    ::new (static_cast<void *>(p)) U(std::forward<Args>(args)...);
+  }
+};
+template <class T> using UninitVector = std::vector<T, DefaultInitAllocator<T>>;
 
 enum class IdCodec { BITS, VALUE };
 
@@ -221,9 +244,9 @@ class ContactStore {
   int maxc, nmax;
   IdCodec codec;
   std::vector<int> npartner;
-  std::vector<int64_t> partner;
-  std::vector<double> rec; // maxc * NREC per atom
-  std::vector<char> seen;  // evaluated this step (not communicated)
+  UninitVector<int64_t> partner; // slots at and above npartner[i] hold no value
+  UninitVector<double> rec;      // maxc * NREC per atom
+  UninitVector<char> seen;       // evaluated this step (not communicated)
   long nseen = 0;          // marked slots of local atoms since begin_step() (sweep_unseen())
 
   double encode(int64_t tag) const

@@ -334,7 +334,7 @@ class PairLoop {
       return m;
     }
    private:
-    std::vector<double> rot;
+    UninitVector<double> rot;    // read only where stamp says current
     std::vector<unsigned> stamp;
   };
 

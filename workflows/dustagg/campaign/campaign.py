@@ -132,11 +132,13 @@ class Progress:
     def to_dict(self) -> dict:
         return {k: getattr(self, k) for k in self.FIELDS}
 
-    def save(self, durable: bool = True) -> None:
+    def save(self, durable: bool = True, indent: int | None = 2) -> None:
         """Write the record atomically (updates the ``updated`` timestamp); ``durable=False``
-        without the fsyncs (:func:`dustagg.atomic.atomic_write_bytes`)."""
+        without the fsyncs (:func:`dustagg.atomic.atomic_write_bytes`); ``indent=None`` on
+        one line (json's C encoder: ~10x faster than the indented form, which only the pure
+        Python encoder writes)."""
         self.updated = _now()
-        atomic_write_json(self.path, self.to_dict(), durable=durable)
+        atomic_write_json(self.path, self.to_dict(), indent=indent, durable=durable)
 
     def checkpoint(self, restart_file, step: int | None = None, **info) -> None:
         """Record a restart file the runner has *completely written* (call after writing).
@@ -154,7 +156,8 @@ class Progress:
         second for small collisions, where two fsyncs per chunk cost a tenth of the run), and
         the restart files LAMMPS writes are not fsync-ed either; after a crash of the machine
         a resume starts from the checkpoint that reached the disk (or falls back to the
-        previous kept chunk when the restart it names did not).
+        previous kept chunk when the restart it names did not). On one line (the runner's
+        state makes it ~20 kB; indented, its encoding cost ~4 ms per chunk).
         """
         p = Path(restart_file)
         if p.is_absolute():
@@ -169,7 +172,7 @@ class Progress:
         self.last_restart = str(p)
         self.step = None if step is None else int(step)
         self.info.update(info)
-        self.save(durable=False)
+        self.save(durable=False, indent=None)
 
     def restart_path(self) -> Path | None:
         """Absolute path of :attr:`last_restart`, or None."""
