@@ -177,6 +177,33 @@ def test_resume_after_kill(tmp_path):
 
 
 @pytest.mark.mpi
+def test_kept_instance_gives_the_fresh_instances_records(tmp_path):
+    """LocalEngine keeps one LAMMPS instance from chunk to chunk (clear, variables reset): the
+    records of two collisions, one of them removing fragments (the chunk after a removal sets
+    the deck's delete variables, the one after it must not see them), are those of a fresh
+    instance per chunk bit for bit; and the kept instance is ended after each collision."""
+    from dustagg.campaign.lammps_runner import LocalEngine
+
+    sp = expand_grid(spec(dv=(3.0, 12.0), b=(0.1,)))
+    out = {}
+    for reuse in (True, False):
+        engine = LocalEngine(reuse=reuse)
+        camp = Campaign(tmp_path / f"reuse_{reuse}")
+        assert not camp.run(sp, LammpsRunner(engine=engine), stop_on_error=True).failed
+        assert engine._lmp is None
+        out[reuse] = {r["run_id"]: r for r in camp.results()}
+    assert out[True].keys() == out[False].keys()
+    removed = 0
+    for rid, a in out[True].items():
+        b = out[False][rid]
+        for k in ("fragment_sizes", "fragment_masses", "dissipated", "fragments", "E"):
+            assert a[k] == b[k], (rid, k)
+        for k in ("stop", "time_s", "steps", "removed", "energy_budget", "dt_range_s"):
+            assert a["extra"][k] == b["extra"][k], (rid, k)
+        removed += a["extra"]["removed"]["fragments"]
+    assert removed > 0, "the 12 m/s collision was to remove fragments"
+
+
 def test_mpirun_np2_same_outcome_as_serial(tmp_path):
     sp = spec(n=24, dv=(6.0,), b=(0.2,), seeds=(2,))
     run_campaign(sp, tmp_path / "serial", verbose=False)

@@ -247,12 +247,21 @@ class LocalEngine:
     ----------
     comm : mpi4py communicator, optional
         Communicator of the LAMMPS instance (ensembles); default MPI_COMM_WORLD.
+    reuse : bool
+        Keep one LAMMPS instance from chunk to chunk (default): before each chunk ``clear``,
+        every variable deleted and the chunk's set as ``index`` variables (what ``-var`` does),
+        the log switched to the chunk's; so a chunk runs as in a fresh instance (tested: the
+        same record bit for bit) without the instance's start-up (~5 ms, a sixth of a small
+        collision's per-chunk cost). :meth:`close` (the runner calls it after each collision)
+        ends the instance; a failed chunk ends it too.
     """
 
     name = "local"
 
-    def __init__(self, comm=None):
+    def __init__(self, comm=None, reuse: bool = True):
         self.comm = comm
+        self.reuse = reuse
+        self._lmp = None
 
     @property
     def nprocs(self) -> int:
@@ -266,10 +275,31 @@ class LocalEngine:
         from ..decks import run_deck
 
         try:
-            lmp = run_deck(DECK, variables, comm=self.comm, log=str(log))
+            if self._lmp is None or not self.reuse:
+                lmp = run_deck(DECK, variables, comm=self.comm, log=str(log))
+            else:
+                lmp, self._lmp = self._lmp, None  # not reused if this chunk fails
+                lmp.command("clear")
+                for name in lmp.available_ids("variable"):
+                    lmp.command(f"variable {name} delete")
+                for k, v in variables.items():
+                    lmp.command(f'variable {k} index """{v}"""')
+                lmp.command(f'log """{log}"""')
+                lmp.file(str(deck_path(DECK)))
+            lmp.command("log none")  # the chunk's log closed (the runner reads it next)
         except Exception as exc:
+            self.close()
             raise RunnerError(f"LammpsRunner: deck {DECK} failed ({exc}); log {log}") from None
-        lmp.close()
+        if self.reuse:
+            self._lmp = lmp
+        else:
+            lmp.close()
+
+    def close(self) -> None:
+        """End the kept LAMMPS instance (if any)."""
+        if self._lmp is not None:
+            lmp, self._lmp = self._lmp, None
+            lmp.close()
 
 
 class MpirunEngine:
@@ -320,6 +350,9 @@ class MpirunEngine:
             tail = _tail(log) or proc.stderr[-2000:] or proc.stdout[-2000:]
             raise RunnerError(f"LammpsRunner: `{shlex.join(cmd)}` exited with "
                               f"{proc.returncode}; last lines:\n{tail}")
+
+    def close(self) -> None:
+        """Nothing kept between chunks (each is its own process)."""
 
 
 def _var_args(variables: dict) -> list[str]:
@@ -520,6 +553,12 @@ class LammpsRunner:
         return ts["dt_rule"] if not vmax > 0 else min(ts["dt_rule"], ts["deltac"] / vmax)
 
     def __call__(self, run_dir, statepoint, progress):
+        try:
+            return self._run(run_dir, statepoint, progress)
+        finally:
+            self.engine.close()  # an engine keeping LAMMPS between chunks ends it here
+
+    def _run(self, run_dir, statepoint, progress):
         run_dir = Path(run_dir)
         t_wall = time.monotonic()
         sp = dict(statepoint)

@@ -123,7 +123,7 @@ def run_ensemble(spec, root, ranks_per_group: int = 1, retry_failed: bool = Fals
         return None
     finally:
         sub.Barrier()
-        sub.Free()  # every LAMMPS instance on `sub` was closed after its chunk
+        sub.Free()  # every LAMMPS instance on `sub` was closed after its collision
 
 
 class _TaggedDisplay(ProgressDisplay):
