@@ -250,24 +250,34 @@ struct PairView {
   // (kick: the impulse is in the caller's Event, apart: the view's address never escapes)
 };
 
-// A PairView with its own copies of what the view points to, for the threaded loop's lists.
+// A PairView stored by the threaded loop, in two parts: what every outcome needs, in a
+// compact struct (200 bytes: a continuing contact, nearly every outcome, writes and reads back
+// only this), and what only the rare kinds need (partner IDs, a new record, a kick event) in
+// a PairOutcomeCold that `cold` indexes in the thread's second list. view() gives the
+// PairView that commit() takes, as in the serial loop.
+struct PairOutcomeCold {
+  int64_t tagi, tagj;
+  double rec[Record::SIZE];
+  ContactKicks::Event ev;
+};
+
 struct PairOutcome {
   enum Kind : unsigned char { CONTACT, CREATED, BROKEN, START_OVERLAP, ONE_SIDED };
+  int i, j;
   unsigned char kind;
   bool jlocal;
   bool kick;
   bool friction;
-  int i, j;
-  int64_t tagi, tagj;
+  int cold; // index of this outcome's PairOutcomeCold, or -1 (a continuing contact)
   double w;
   double f[3];
   double ti[3], tj[3];
   double del[3];
   double e[Energy::COUNT];
-  double rec[Record::SIZE];
-  ContactKicks::Event ev;
 
-  void store(const PairView &v, const ContactKicks::Event &event)
+  // from evaluate()'s view; the cold part (when the kind needs one) appended to `colds`
+  template <class ColdList> void store(const PairView &v, const ContactKicks::Event &event,
+                                       ColdList &colds, size_t &ncold)
   {
     kind = v.kind;
     jlocal = v.jlocal;
@@ -275,16 +285,24 @@ struct PairOutcome {
     friction = v.friction;
     i = v.i;
     j = v.j;
-    tagi = v.tagi;
-    tagj = v.tagj;
-    if (kind == START_OVERLAP) {
-      for (int k = 0; k < 3; ++k) rec[k] = v.rec[k];
-      return;
+    cold = -1;
+    if (kind != CONTACT || kick) {
+      if (ncold == colds.size()) colds.resize(colds.empty() ? 64 : 2 * colds.size());
+      PairOutcomeCold &c = colds[ncold];
+      cold = (int) ncold++;
+      c.tagi = v.tagi;
+      c.tagj = v.tagj;
+      if (kind == START_OVERLAP) {
+        for (int k = 0; k < 3; ++k) c.rec[k] = v.rec[k];
+        return;
+      }
+      if (kick) c.ev = event;
+      if (kind == CREATED) std::memcpy(c.rec, v.rec, Record::SIZE * sizeof(double));
     }
+    if (kind == START_OVERLAP) return;
     w = v.w;
     if (kind == ONE_SIDED) return;
     for (int k = 0; k < Energy::COUNT; ++k) e[k] = v.e[k];
-    if (kick) ev = event;
     if (kind == BROKEN) return; // no force, torques or record
     for (int k = 0; k < 3; ++k) {
       f[k] = v.f[k];
@@ -292,7 +310,30 @@ struct PairOutcome {
       tj[k] = v.tj[k];
       del[k] = v.del[k];
     }
-    if (kind == CREATED) std::memcpy(rec, v.rec, Record::SIZE * sizeof(double));
+  }
+
+  // the view commit() takes (pointers into this outcome and its cold part `c`, or null)
+  PairView view(const PairOutcomeCold *c) const
+  {
+    PairView v;
+    v.kind = kind;
+    v.jlocal = jlocal;
+    v.kick = kick;
+    v.friction = friction;
+    v.i = i;
+    v.j = j;
+    v.tagi = c ? c->tagi : 0;
+    v.tagj = c ? c->tagj : 0;
+    v.w = w;
+    for (int k = 0; k < 3; ++k) {
+      v.f[k] = f[k];
+      v.del[k] = del[k];
+    }
+    v.ti = ti;
+    v.tj = tj;
+    v.e = e;
+    v.rec = c ? const_cast<double *>(c->rec) : nullptr;
+    return v;
   }
 };
 
@@ -470,7 +511,7 @@ class PairLoop {
     for (int w; (w = next.fetch_add(1)) < nthreads;) {
       Worker &wk = workers[w];
       // counters in locals: the workers sit side by side in memory (no false sharing)
-      size_t n = 0;
+      size_t n = 0, ncold = 0;
       double max_a = 0.0, max_c = 0.0;
       long nmarks = 0;
       for (int ii = bounds[w]; ii < bounds[w + 1]; ++ii) {
@@ -485,7 +526,7 @@ class PairLoop {
                         wk.rot, max_a, max_c, nmarks))
             continue;
           if (n == wk.out.size()) wk.out.resize(wk.out.empty() ? 256 : 2 * wk.out.size());
-          wk.out[n++].store(v, ev);
+          wk.out[n++].store(v, ev, wk.cold, ncold);
         }
       }
       wk.n = n;
@@ -500,7 +541,8 @@ class PairLoop {
       max_create_over_deltac = std::max(max_create_over_deltac, wk.max_c);
       for (size_t k = 0; k < wk.n; ++k) {
         const PairOutcome &o = wk.out[k];
-        if (commit(hosts[0], at, st, o, o.ev, t)) tally(o.i, o.j, t);
+        const PairOutcomeCold *c = o.cold >= 0 ? &wk.cold[o.cold] : nullptr;
+        if (commit(hosts[0], at, st, o.view(c), c ? c->ev : no_event, t)) tally(o.i, o.j, t);
       }
     }
   }
@@ -533,12 +575,14 @@ class PairLoop {
   RotCache own;   // the serial loop's (and run()'s when single-threaded)
   struct alignas(64) Worker { // one thread of run()
     RotCache rot;
-    std::vector<PairOutcome> out;
+    UninitVector<PairOutcome> out;     // n used
+    UninitVector<PairOutcomeCold> cold; // the outcomes' cold parts
     size_t n = 0;
     double max_a = 0.0, max_c = 0.0;
     long marks = 0;
   };
   std::vector<Worker> workers;
+  const ContactKicks::Event no_event{}; // commit()'s event of an outcome without a kick
   std::vector<double> work; // run_threads(): prefix sums of the per-atom cost
   std::vector<int> bounds;
 };
