@@ -18,6 +18,7 @@ printed with every run: on a shared machine the efficiency is a lower bound (ano
 on one of the cores slows the parallel runs more than the serial one).
 
     .venv/bin/python benchmarks/bench_parallel.py [--repeats 3] [--steps 1000] [--data FILE]
+        [--kinds serial threads2 ranks2] [--plugin-dirs OLD NEW]   # A/B of two plugin builds
 
 OMP_WAIT_POLICY is passive by default (--wait-policy active to change it): with spinning
 threads a loaded 2-core machine loses whole time slices at every barrier.
@@ -58,8 +59,9 @@ def breakdown(text):
     return out
 
 
-def run(kind, data, steps, tmp, wait_policy):
-    """One run; returns (atoms, loop seconds, the log's 'CPU use' line, the breakdown)."""
+def run(kind, data, steps, tmp, wait_policy, plugin_dir=None):
+    """One run (with the plugin of ``plugin_dir``: DUSTAGG_PLUGIN_DIR, which lmp's entry
+    point follows); returns (atoms, loop seconds, the log's 'CPU use' line, the breakdown)."""
     log = tmp / f"{kind}.log"
     lmp = [str(VENV / "lmp"), "-in", str(deck_path("aggregate_collision.in")), "-log", str(log),
            "-screen", "none", "-var", "data", str(data), "-var", "nsteps", str(steps),
@@ -70,6 +72,8 @@ def run(kind, data, steps, tmp, wait_policy):
     ld = os.environ.get("LD_LIBRARY_PATH")
     env = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY=wait_policy,
                LD_LIBRARY_PATH=lib + (":" + ld if ld else ""))
+    if plugin_dir is not None:
+        env["DUSTAGG_PLUGIN_DIR"] = str(plugin_dir)
     if kind == "threads2":
         cmd = lmp + ["-pk", "omp", "2", "-sf", "omp"]
     elif kind == "ranks2":
@@ -95,9 +99,22 @@ def main():
     ap.add_argument("--data", type=Path, default=None,
                     help="data file of the scene (default: built here, ~30 s)")
     ap.add_argument("--wait-policy", default="passive", choices=["passive", "active"])
+    ap.add_argument("--kinds", nargs="+", default=["serial", "threads2", "ranks2"],
+                    choices=["serial", "threads2", "ranks2"], help="variants (serial first)")
+    ap.add_argument("--plugin-dirs", nargs="+", type=Path, default=None,
+                    help="folders holding dustaggplugin.so builds to compare (A/B), every "
+                         "variant run with each in turn (default: the installed plugin)")
     args = ap.parse_args()
-    kinds = ["serial", "threads2", "ranks2"]
+    if args.kinds[0] != "serial":
+        ap.error("--kinds: the first variant must be serial (the baseline)")
     k_of = {"serial": 1, "threads2": 2, "ranks2": 2}
+    dirs = args.plugin_dirs or [None]
+    for d in dirs:
+        if d is not None and not (d / "dustaggplugin.so").is_file():
+            ap.error(f"--plugin-dirs: {d} holds no dustaggplugin.so")
+    label = {d: "" if d is None else f"@{d.name}" for d in dirs}
+    variants = [(d, k) for d in dirs for k in args.kinds]
+    names = {(d, k): k + label[d] for d, k in variants}
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         data = args.data
@@ -105,47 +122,51 @@ def main():
             data = tmp / "two_bpca5000.data"
             collision_data(data, n=5000)
         print(f"bench_parallel: {data.name}, {args.steps} steps per run, {args.repeats} repeats, "
-              f"OMP_WAIT_POLICY={args.wait_policy}, {os.cpu_count()} cores")
+              f"OMP_WAIT_POLICY={args.wait_policy}, {os.cpu_count()} cores"
+              + "".join(f"; {label[d]} = {d}" for d in dirs if d is not None))
         print(f"  {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}")
-        secs = {k: [] for k in kinds}
-        parts = {k: [] for k in kinds}
+        secs = {v: [] for v in variants}
+        parts = {v: [] for v in variants}
         atoms = None
         for r in range(args.repeats):
-            for kind in kinds:
+            for v in variants:
                 before = loadavg()
-                n, s, cpu, bd = run(kind, data, args.steps, tmp, args.wait_policy)
+                n, s, cpu, bd = run(v[1], data, args.steps, tmp, args.wait_policy, v[0])
                 atoms = n
-                secs[kind].append(s)
-                parts[kind].append(bd)
-                print(f"  repeat {r + 1} {kind:9s} loop {s:8.3f} s  {n * args.steps / s:10.4g} "
-                      f"atom-steps/s  load before {before} after {loadavg()}  [{cpu}]",
-                      flush=True)
+                secs[v].append(s)
+                parts[v].append(bd)
+                print(f"  repeat {r + 1} {names[v]:14s} loop {s:8.3f} s  "
+                      f"{n * args.steps / s:10.4g} atom-steps/s  load before {before} after "
+                      f"{loadavg()}  [{cpu}]", flush=True)
     print(f"\n{atoms} atoms, {args.steps} steps; rate = atom-steps/s from LAMMPS' loop time")
-    print(f"{'variant':10s} {'median':>11s} {'min':>11s} {'max':>11s} {'efficiency':>11s}"
-          f" {'eff. range':>14s}")
-    rate = {k: [atoms * args.steps / s for s in secs[k]] for k in kinds}
-    r1 = statistics.median(rate["serial"])
-    for kind in kinds:
-        med = statistics.median(rate[kind])
+    print(f"{'variant':14s} {'median':>11s} {'min':>11s} {'max':>11s} {'efficiency':>11s}"
+          f" {'eff. range':>14s} {'eff. pairs':>11s}")
+    rate = {v: [atoms * args.steps / s for s in secs[v]] for v in variants}
+    for d, kind in variants:
+        base = rate[(d, "serial")]
+        r1 = statistics.median(base)
+        own = rate[(d, kind)]
+        med = statistics.median(own)
         k = k_of[kind]
         eff = med / r1 / k
-        lo = min(rate[kind]) / max(rate["serial"]) / k
-        hi = max(rate[kind]) / min(rate["serial"]) / k
-        print(f"{kind:10s} {med:11.4g} {min(rate[kind]):11.4g} {max(rate[kind]):11.4g} "
-              f"{eff:11.3f} {lo:6.3f}..{hi:5.3f}")
-    print("efficiency = (median rate_k / median rate_serial) / k; eff. range: worst and best "
-          "pairing of the repeats")
+        lo, hi = min(own) / max(base) / k, max(own) / min(base) / k
+        pairs = statistics.median(a / b / k for a, b in zip(own, base))
+        print(f"{names[(d, kind)]:14s} {med:11.4g} {min(own):11.4g} {max(own):11.4g} "
+              f"{eff:11.3f} {lo:6.3f}..{hi:5.3f} {pairs:11.3f}")
+    print("efficiency = (median rate_k / median rate_serial) / k against the serial run of the "
+          "same plugin; eff. range: worst and best pairing of the repeats; eff. pairs: median "
+          "over the repeats of each repeat's own ratio")
     print(f"load average at the end: {loadavg()}")
     # where the time goes: LAMMPS' timing sections (avg over ranks), medians over the repeats
-    names = list(parts["serial"][0])
-    print(f"\nLAMMPS timing sections [s], median over the repeats; speed-up = serial / variant")
-    print(f"{'section':8s}" + "".join(f" {k:>10s}" for k in kinds)
-          + "".join(f" {'x ' + k:>12s}" for k in kinds[1:]))
-    for name in names:
-        med = {k: statistics.median(p.get(name, 0.0) for p in parts[k]) for k in kinds}
-        print(f"{name:8s}" + "".join(f" {med[k]:10.4f}" for k in kinds)
-              + "".join(f" {med['serial'] / med[k] if med[k] > 0 else float('nan'):12.2f}"
-                        for k in kinds[1:]))
+    sections = list(parts[variants[0]][0])
+    print("\nLAMMPS timing sections [s], median over the repeats; speed-up = serial / variant")
+    print(f"{'section':8s}" + "".join(f" {names[v]:>14s}" for v in variants))
+    for name in sections:
+        med = {v: statistics.median(p.get(name, 0.0) for p in parts[v]) for v in variants}
+        print(f"{name:8s}" + "".join(f" {med[v]:14.4f}" for v in variants))
+        print(f"{'  x':8s}" + "".join(
+            f" {med[(v[0], 'serial')] / med[v] if med[v] > 0 else float('nan'):14.2f}"
+            for v in variants))
 
 
 if __name__ == "__main__":
