@@ -369,3 +369,59 @@ def test_receding_pair_that_never_touches_is_no_late_encounter():
     fv = fragment_view(np.arange(1, 5), [[1, 2], [3, 4]], x, v, r ** 3, r)
     rep = assess_encounters(fv, horizon=1e-3, q=4)
     assert rep.late["pairs"] == 0 and rep.late["first_time_s"] is None
+
+
+def _dimers(v1, spin0=0.0, dy=3.0):
+    """Two dimers along x (enclosing spheres 2 r0 each), dimer 1 at y = dy r0 moving at v1,
+    dimer 0 spinning at spin0 rad/s about z."""
+    x = np.array([[-R0, 0, 0], [R0, 0, 0], [-R0, dy * R0, 0], [R0, dy * R0, 0]])
+    v = np.zeros((4, 3))
+    v[:2] = np.cross([0, 0, spin0], x[:2])
+    v[2:] = v1
+    r = np.full(4, R0)
+    return fragment_view(np.arange(1, 5), [[1, 2], [3, 4]], x, v, r ** 3, r)
+
+
+def test_small_pairs_held_longer_than_a_horizon_are_decided_by_their_rigid_motion():
+    """Dimer 1 slides past dimer 0 along x at 1 mm/s, 3 r0 apart in y: the spheres overlap and
+    do not recede, the speed bound allows a touch after r0 / 1 mm/s, but the monomers stay r0
+    apart. 2 + 2 monomers would make a fragment of 4 (q = 4), so the pair is reported as held
+    and holds up the stop, until the runner says the prediction has held for longer than a
+    horizon (``overdue``): then the rigid motion decides, and this pair meets nothing (late,
+    without a time). Moving towards dimer 0 (-y) the rigid motion touches and the stop waits
+    even when overdue."""
+    horizon = 1e-2
+    fv = _dimers([1e-3, 0.0, 0.0])
+    assert predict_encounters(fv)[2].tolist() == [0.0]
+    rep = assess_encounters(fv, horizon=horizon, q=4)
+    assert rep.big_meet and rep.held_small == [(0, 1)]
+    rep = assess_encounters(fv, horizon=horizon, q=4, overdue=lambda i, j: True)
+    assert not rep.big_meet and rep.held_small == [(0, 1)] and rep.pending_accretion == 0
+    assert rep.late["pairs"] == 1 and rep.late["first_time_s"] is None
+    # at checks where no stop can happen the rigid test is skipped
+    assert assess_encounters(fv, horizon=horizon, q=4, receding=False,
+                             overdue=lambda i, j: True).big_meet
+    # two big fragments (q = 2) are never decided so: the conservative prediction holds
+    assert assess_encounters(fv, horizon=horizon, q=2, overdue=lambda i, j: True).big_meet
+    fv = _dimers([0.0, -1e-3, 0.0])
+    rep = assess_encounters(fv, horizon=horizon, q=4, overdue=lambda i, j: True)
+    assert rep.big_meet and rep.pending_accretion == 4
+
+
+def test_entangled_big_fragments_are_followed_until_their_spheres_separate():
+    """Two dimers (q = 2: both big) whose spheres overlap while their centres recede at 1 mm/s,
+    2.5 r0 apart; dimer 0 spins at 1e4 rad/s and swings into dimer 1 after 3e-5 - 1.3e-4 s
+    (test_overlapping_receding_spheres_of_a_spinning_dimer_are_an_encounter). With a horizon of
+    2e-5 s that touch lies beyond it, but the spheres keep overlapping for (4 - 2.5) r0 / 1 mm/s
+    = 9e-4 s: the rigid motion is followed for min(9e-4, ENTANGLED_HORIZONS x 2e-5 s) and the
+    touch counts. With a horizon of 2e-6 s the look-ahead (2e-5 s) ends before the touch: no
+    encounter. Two small dimers (q = 4) keep the horizon."""
+    from dustagg.campaign.settle import ENTANGLED_HORIZONS
+
+    fv = _dimers([0.0, 1e-3, 0.0], spin0=1e4, dy=2.5)
+    assert len(predict_encounters(fv)[0]) == 0  # the spheres "separate"
+    assert ENTANGLED_HORIZONS * 2e-5 > 1.3e-4 and ENTANGLED_HORIZONS * 2e-6 < 3e-5
+    assert assess_encounters(fv, horizon=2e-5, q=2).big_meet
+    assert not assess_encounters(fv, horizon=2e-6, q=2).big_meet
+    rep = assess_encounters(fv, horizon=2e-5, q=4)
+    assert not rep.big_meet and rep.pending_accretion == 0

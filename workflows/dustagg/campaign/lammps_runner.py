@@ -753,8 +753,20 @@ class LammpsRunner:
         # encounters: the fragments in the run and the removed ones (straight lines)
         quiet = now - state["last_change_time"] >= crit.settle_time * (1 - 1e-9)
         may_stop = self.until is None and state["touched"] and quiet and compact
+        # pairs of small fragments held "about to meet" since (their members' digests)
+        held = state.get("held_small") or {}
+
+        def pair_key(i, j):
+            return "|".join(sorted((digests[i], digests[j])))
+
+        def overdue(i, j):
+            return now - float(held.get(pair_key(i, j), now)) > crit.horizon_time * (1 + 1e-9)
+
         rep = assess_encounters(fv, crit.horizon_time, q, _ghosts(state["removed"], now),
-                                reach=num["removal_rule"] == "reach", receding=may_stop)
+                                reach=num["removal_rule"] == "reach", receding=may_stop,
+                                overdue=overdue)
+        state["held_small"] = {pair_key(i, j): float(held.get(pair_key(i, j), now))
+                               for i, j in rep.held_small}
         state["late_encounters"] = rep.late
         state["removed_encounters"] = rep.removed_encounters
         state["pending_accretion"] = rep.pending_accretion

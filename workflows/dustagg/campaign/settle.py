@@ -309,6 +309,11 @@ def approach_speed(x, v, r, pairs_index, within_time: float, near: float | None 
     return float(np.sqrt(v2[keep].max()))
 
 
+#: look-ahead of the rigid test for two big fragments whose spheres overlap while their centres
+#: recede: until the spheres separate, at most this many horizons
+ENTANGLED_HORIZONS = 10.0
+
+
 @dataclass
 class EncounterReport:
     """What the predicted encounters of a snapshot mean for the stop and the removal."""
@@ -319,10 +324,13 @@ class EncounterReport:
                               # (with ``reach``) a fragment that can reach it within it
     late: dict                # encounters after the horizon (counted apart, flagged)
     removed_encounters: int   # within the horizon with a removed fragment (not simulated)
+    held_small: list = None   # (a, b) pairs of small fragments making a big one that the
+                              # spheres and the speed bound predict within the horizon
 
 
 def assess_encounters(fv: FragmentView, horizon: float, q: int, ghosts=None,
-                      reach: bool = False, receding: bool = True) -> EncounterReport:
+                      reach: bool = False, receding: bool = True,
+                      overdue=None) -> EncounterReport:
     """Classify the predicted encounters of the fragments of ``fv`` (and of removed
     fragments ``ghosts`` = (X, V, R, sizes[, U]) moved to the same time, which meet nothing
     among themselves) by the horizon and the size threshold ``q``.
@@ -334,7 +342,13 @@ def assess_encounters(fv: FragmentView, horizon: float, q: int, ghosts=None,
     other's velocities, |V_h - V_g| + U_h, since their collision can send pieces off so).
 
     ``big_meet`` (what holds up the stop) is an encounter within the horizon of two big
-    fragments, or of two small ones whose sizes add up to at least q. ``receding = False``
+    fragments, or of two small ones whose sizes add up to at least q. Two big fragments whose
+    spheres overlap while their centres recede are followed by rigid motion until the spheres
+    separate (at most ENTANGLED_HORIZONS horizons). Two small ones that would make a big one
+    and that the spheres and the speed bound put within the horizon are listed in
+    ``held_small``; where ``overdue(a, b)`` says that prediction has held for longer than a
+    horizon (the runner's record of the pair), their rigid motion over the horizon decides
+    (docs/campaigns.md, "Stop"). ``receding = False``
     leaves out the (costly) rigid-motion test of overlapping spheres whose centres recede:
     for checks at which the stop cannot happen anyway (the runner passes whether the quiet
     conditions hold), so that the decisions are the same."""
@@ -352,9 +366,18 @@ def assess_encounters(fv: FragmentView, horizon: float, q: int, ghosts=None,
     real = a < n  # a < b: at least one of them is in the run
     a, b, t = a[real], b[real], t[real]
     ghost = b >= n
+    held_small = []
     if fv.x is not None:  # two fragments in the run: monomer-level bound (rigid, spinning)
         for k in np.flatnonzero(~ghost & (t <= horizon)):
             t[k] = max(t[k], earliest_contact_bound(fv, a[k], b[k]))
+        # two small fragments that would make a big one, predicted within the horizon: once
+        # that prediction has held for longer than a horizon without their meeting
+        # (``overdue(a, b)``), their rigid motion decides
+        pair_small = ~ghost & (sizes[a] < q) & (sizes[b] < q) & (sizes[a] + sizes[b] >= q)
+        for k in np.flatnonzero(pair_small & (t <= horizon)):
+            held_small.append((int(a[k]), int(b[k])))
+            if receding and overdue is not None and overdue(int(a[k]), int(b[k])):
+                t[k] = max(t[k], rigid_encounter_time(fv, a[k], b[k], horizon))
         # spheres that overlap while their centres recede: a spinning fragment's monomers
         # can still swing into the other's, so these pairs are encounters when their rigid
         # motion brings two monomers together within the horizon (not "separating")
@@ -364,13 +387,22 @@ def assess_encounters(fv: FragmentView, horizon: float, q: int, ghosts=None,
             rs = fv.R[ia] + fv.R[ib]
             rec = ((dx * dx).sum(1) <= rs * rs) & ((dx * dv).sum(1) > 0)
             ra, rb = ia[rec], ib[rec]
+            # two big fragments stay entangled while their spheres overlap: their rigid motion
+            # is followed until the spheres separate (at most ENTANGLED_HORIZONS horizons),
+            # and a touch in that time counts as within the horizon (a slowly receding,
+            # spinning pair can swing together later than a crossing time of the impact)
+            d2, s_, v2 = (dx * dx).sum(1)[rec], (dx * dv).sum(1)[rec], (dv * dv).sum(1)[rec]
+            t_sep = (-s_ + np.sqrt(np.maximum(s_ * s_ - v2 * (d2 - rs[rec] ** 2), 0.0))) / v2
+            bigpair = (sizes[ra] >= q) & (sizes[rb] >= q)
+            look = np.where(bigpair, np.clip(t_sep, horizon, ENTANGLED_HORIZONS * horizon),
+                            horizon)
             rt = np.array([earliest_contact_bound(fv, i, j) for i, j in zip(ra, rb)])
-            for k in np.flatnonzero(rt <= horizon):
-                rt[k] = max(rt[k], rigid_encounter_time(fv, ra[k], rb[k], horizon))
-            # rigid motion that brings no monomers together within the horizon: no
-            # encounter (beyond the horizon the pair separates or is not predicted)
-            meets = np.isfinite(rt)
-            ra, rb, rt = ra[meets], rb[meets], rt[meets]
+            for k in np.flatnonzero(rt <= look):
+                rt[k] = max(rt[k], rigid_encounter_time(fv, ra[k], rb[k], look[k]))
+            # rigid motion that brings no monomers together within the look-ahead: no
+            # encounter (beyond it the pair separates or is not predicted)
+            meets = np.isfinite(rt) & (rt <= look)
+            ra, rb, rt = ra[meets], rb[meets], np.minimum(rt[meets], horizon)
             a, b = np.concatenate([a, ra]), np.concatenate([b, rb])
             t = np.concatenate([t, rt])
             ghost = np.concatenate([ghost, np.zeros(len(ra), dtype=bool)])
@@ -390,7 +422,9 @@ def assess_encounters(fv: FragmentView, horizon: float, q: int, ghosts=None,
     late_info = {"pairs": int(np.count_nonzero(late)),
                  "big_pairs": int(np.count_nonzero(late & (sizes[a] >= q) & (sizes[b] >= q))),
                  "monomers_small": int(sizes[lf][sizes[lf] < q].sum()),
-                 "first_time_s": float(t[late].min()) if np.any(late) else None}
+                 # (a pair whose rigid motion was followed to the horizon only has no time)
+                 "first_time_s": (float(t[late & np.isfinite(t)].min())
+                                  if np.any(late & np.isfinite(t)) else None)}
     if reach:
         gu = np.asarray(ghosts[4], dtype=float) if ghosts is not None and len(ghosts) > 4 \
             else np.zeros(len(gs))
@@ -410,4 +444,4 @@ def assess_encounters(fv: FragmentView, horizon: float, q: int, ghosts=None,
         busy[ra[keep]] = True
         busy[rb[keep & (rb < n)]] = True
     return EncounterReport(big_meet, pending, busy, late_info,
-                           int(np.count_nonzero(within & ghost)))
+                           int(np.count_nonzero(within & ghost)), held_small)
