@@ -234,12 +234,17 @@ class ContactKicks {
 // the torques, energies and a new record by pointer into the caller's Result and record
 // scratch. The serial loop commits it at once (nothing copied: the compiler keeps it in
 // registers, as the loop before the split did); the threaded loop stores it as a PairOutcome.
-struct PairView {
+//
+// PairHead: the pair and its kind, which a PairView and the threads' stored PairOutcome share.
+struct PairHead {
+  int i, j;
   unsigned char kind; // PairOutcome::Kind
   bool jlocal;
   bool kick;     // ev holds a creation or break impulse for the kick list
   bool friction; // friction events this step (e[D_ROLL..D_TWIST] to book)
-  int i, j;
+};
+
+struct PairView : PairHead {
   int64_t tagi, tagj;
   double w;              // this rank's share of the pair
   double f[3];           // force on i (j gets -f)
@@ -261,13 +266,8 @@ struct PairOutcomeCold {
   ContactKicks::Event ev;
 };
 
-struct PairOutcome {
+struct PairOutcome : PairHead {
   enum Kind : unsigned char { CONTACT, CREATED, BROKEN, START_OVERLAP, ONE_SIDED };
-  int i, j;
-  unsigned char kind;
-  bool jlocal;
-  bool kick;
-  bool friction;
   int cold; // index of this outcome's PairOutcomeCold, or -1 (a continuing contact)
   double w;
   double f[3];
@@ -279,12 +279,7 @@ struct PairOutcome {
   template <class ColdList> void store(const PairView &v, const ContactKicks::Event &event,
                                        ColdList &colds, size_t &ncold)
   {
-    kind = v.kind;
-    jlocal = v.jlocal;
-    kick = v.kick;
-    friction = v.friction;
-    i = v.i;
-    j = v.j;
+    static_cast<PairHead &>(*this) = v;
     cold = -1;
     if (kind != CONTACT || kick) {
       if (ncold == colds.size()) colds.resize(colds.empty() ? 64 : 2 * colds.size());
@@ -316,12 +311,7 @@ struct PairOutcome {
   PairView view(const PairOutcomeCold *c) const
   {
     PairView v;
-    v.kind = kind;
-    v.jlocal = jlocal;
-    v.kick = kick;
-    v.friction = friction;
-    v.i = i;
-    v.j = j;
+    static_cast<PairHead &>(v) = *this;
     v.tagi = c ? c->tagi : 0;
     v.tagj = c ? c->tagj : 0;
     v.w = w;
@@ -336,6 +326,7 @@ struct PairOutcome {
     return v;
   }
 };
+static_assert(sizeof(PairOutcome) == 200, "PairOutcome: the compact layout the threads store");
 
 class PairLoop {
  public:

@@ -2,6 +2,7 @@
 arrival analysis on real runs, the constant-force pusher, bad input."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -206,3 +207,44 @@ def test_cake_300(tmp_path):
         assert r["tortuosity_median"] > 1.1
     heavy = next(r for r in res["runs"] if r["F"] == 5e-6)
     assert 0.1 * an["roll_DT"] < heavy["c_vmax"] < 0.5 * an["chain"]
+
+
+def test_lmp_child_ends_with_its_killed_parent(tmp_path):
+    """A study killed with SIGKILL leaves no child process behind: lmp_process's children get
+    SIGKILL when their parent ends (else an orphaned lmp keeps writing the run's dump and log
+    while the resumed study rewrites them; the kill-and-resume test above once read such a
+    half-written dump). Mutation: without the parent-death signal the child outlives it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    pidfile = tmp_path / "child.pid"
+    code = ("import sys, time; from dustagg.decks import lmp_process; "
+            "p = lmp_process(['sleep', '60'], wait=False); "
+            f"open({str(pidfile)!r}, 'w').write(str(p.pid)); time.sleep(60)")
+    parent = subprocess.Popen([sys.executable, "-c", code])
+    t0 = time.time()
+    while not (pidfile.is_file() and pidfile.read_text()) and time.time() - t0 < 30:
+        time.sleep(0.02)
+    child = int(pidfile.read_text())
+    os.kill(child, 0)  # running
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    t0 = time.time()
+    while time.time() - t0 < 10:
+        try:
+            os.waitpid(child, os.WNOHANG)  # not our child: raises; the kernel reaps it
+        except ChildProcessError:
+            pass
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            return
+        if Path(f"/proc/{child}/stat").is_file() and \
+                Path(f"/proc/{child}/stat").read_text().split()[2] == "Z":
+            return  # a zombie waiting for its new parent to reap it: it has ended
+        time.sleep(0.05)
+    os.kill(child, signal.SIGKILL)
+    raise AssertionError("the child of the killed parent is still running after 10 s")

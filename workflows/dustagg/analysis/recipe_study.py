@@ -459,11 +459,10 @@ def study_recipe(tables: dict, study: str = "pd09-global", local_study: str = "p
                                   provenance=prov)
 
 
-def recipe_from_tables(sources: Sequence, out, local: bool | None = None) -> tuple[Path, str]:
+def recipe_from_tables(sources: Sequence, out, local: bool | None = None) -> Path:
     """The study recipe of the ``tables.json`` in each source folder (``dustagg recipe-study
-    tables`` output, e.g. the global and the local study's), saved to ``out``; returns
-    ``(path, sha256)``."""
-    import hashlib
+    tables`` output, e.g. the global and the local study's), saved to ``out``."""
+    from collections import Counter
 
     rows = []
     for s in sources:
@@ -472,13 +471,12 @@ def recipe_from_tables(sources: Sequence, out, local: bool | None = None) -> tup
             raise AnalysisError(f"recipe-study recipe: {s} has no tables.json (write it with "
                                 "`dustagg recipe-study tables`)")
         rows += json.loads(f.read_text())["b_averaged"]
-    keys = [(r["study"], r["family"], r["energy"]) for r in rows]
-    dup = sorted({k for k in keys if keys.count(k) > 1})
+    dup = sorted(k for k, c in Counter((r["study"], r["family"], r["energy"])
+                                       for r in rows).items() if c > 1)
     if dup:
         raise AnalysisError(f"recipe-study recipe: cells {dup[:3]} occur in more than one "
                             "source; give each study's tables once")
-    path = study_recipe({"b_averaged": rows}, local=local).save(Path(out))
-    return path, hashlib.sha256(path.read_bytes()).hexdigest()
+    return study_recipe({"b_averaged": rows}, local=local).save(Path(out))
 
 
 # ------------------------------------------------------------------------------ output

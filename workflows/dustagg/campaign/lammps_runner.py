@@ -50,10 +50,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import shlex
 import shutil
-import subprocess
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -64,7 +62,7 @@ import numpy as np
 from ..analysis import DumpFormatError, Fragments, read_contact_dump, record_from_fragments
 from ..analysis.readers import read_atom_frame
 from ..atomic import atomic_write_json, atomic_write_text
-from ..decks import deck_path
+from ..decks import deck_path, lmp_process
 from ..materials import get_material
 from ..plugin import code_version
 from .statepoint import StatePointError
@@ -274,21 +272,13 @@ class LocalEngine:
     def run_chunk(self, variables: dict, log: Path) -> None:
         from ..decks import run_deck
 
+        kept, self._lmp = self._lmp, None  # not reused if this chunk fails
         try:
-            if self._lmp is None or not self.reuse:
-                lmp = run_deck(DECK, variables, comm=self.comm, log=str(log))
-            else:
-                lmp, self._lmp = self._lmp, None  # not reused if this chunk fails
-                lmp.command("clear")
-                for name in lmp.available_ids("variable"):
-                    lmp.command(f"variable {name} delete")
-                for k, v in variables.items():
-                    lmp.command(f'variable {k} index """{v}"""')
-                lmp.command(f'log """{log}"""')
-                lmp.file(str(deck_path(DECK)))
+            lmp = run_deck(DECK, variables, comm=self.comm, log=str(log), lmp=kept)
             lmp.command("log none")  # the chunk's log closed (the runner reads it next)
         except Exception as exc:
-            self.close()
+            if kept is not None:
+                kept.close()
             raise RunnerError(f"LammpsRunner: deck {DECK} failed ({exc}); log {log}") from None
         if self.reuse:
             self._lmp = lmp
@@ -339,13 +329,8 @@ class MpirunEngine:
                 *_var_args(variables), "-log", str(log), "-screen", "none"]
 
     def run_chunk(self, variables: dict, log: Path) -> None:
-        env = dict(os.environ)
-        lib = str(Path(sys.prefix) / "lib")
-        env["LD_LIBRARY_PATH"] = lib + (":" + env["LD_LIBRARY_PATH"]
-                                        if env.get("LD_LIBRARY_PATH") else "")
         cmd = self.command_line(variables, log)
-        proc = subprocess.run(cmd, env=env, capture_output=True, text=True,
-                              timeout=self.timeout)
+        proc = lmp_process(cmd, capture_output=True, text=True, timeout=self.timeout)
         if proc.returncode != 0:
             tail = _tail(log) or proc.stderr[-2000:] or proc.stdout[-2000:]
             raise RunnerError(f"LammpsRunner: `{shlex.join(cmd)}` exited with "

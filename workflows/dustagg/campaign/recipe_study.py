@@ -233,10 +233,11 @@ def _cmd_tables(args):
 
 def _cmd_recipe(args):
     from ..analysis.recipe_study import recipe_from_tables
+    from ..coagulation.config import sha256_file
 
     local = {"auto": None, "require": True, "none": False}[args.local]
-    path, sha = recipe_from_tables(args.sources, args.out, local=local)
-    print(f"wrote {path}\nsha256 {sha}")
+    path = recipe_from_tables(args.sources, args.out, local=local)
+    print(f"wrote {path}\nsha256 {sha256_file(path)}")
     return 0
 
 

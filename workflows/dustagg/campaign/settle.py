@@ -324,7 +324,7 @@ class EncounterReport:
                               # (with ``reach``) a fragment that can reach it within it
     late: dict                # encounters after the horizon (counted apart, flagged)
     removed_encounters: int   # within the horizon with a removed fragment (not simulated)
-    held_small: list = None   # (a, b) pairs of small fragments making a big one that the
+    held_small: list          # (a, b) pairs of small fragments making a big one that the
                               # spheres and the speed bound predict within the horizon
 
 
@@ -385,14 +385,15 @@ def assess_encounters(fv: FragmentView, horizon: float, q: int, ghosts=None,
             ia, ib = np.triu_indices(n, 1)
             dx, dv = fv.X[ib] - fv.X[ia], fv.V[ib] - fv.V[ia]
             rs = fv.R[ia] + fv.R[ib]
-            rec = ((dx * dx).sum(1) <= rs * rs) & ((dx * dv).sum(1) > 0)
+            d2, s_ = (dx * dx).sum(1), (dx * dv).sum(1)
+            rec = (d2 <= rs * rs) & (s_ > 0)
             ra, rb = ia[rec], ib[rec]
+            d2, s_, rs, v2 = d2[rec], s_[rec], rs[rec], (dv * dv).sum(1)[rec]
             # two big fragments stay entangled while their spheres overlap: their rigid motion
             # is followed until the spheres separate (at most ENTANGLED_HORIZONS horizons),
             # and a touch in that time counts as within the horizon (a slowly receding,
             # spinning pair can swing together later than a crossing time of the impact)
-            d2, s_, v2 = (dx * dx).sum(1)[rec], (dx * dv).sum(1)[rec], (dv * dv).sum(1)[rec]
-            t_sep = (-s_ + np.sqrt(np.maximum(s_ * s_ - v2 * (d2 - rs[rec] ** 2), 0.0))) / v2
+            t_sep = (-s_ + np.sqrt(np.maximum(s_ * s_ - v2 * (d2 - rs * rs), 0.0))) / v2
             bigpair = (sizes[ra] >= q) & (sizes[rb] >= q)
             look = np.where(bigpair, np.clip(t_sep, horizon, ENTANGLED_HORIZONS * horizon),
                             horizon)

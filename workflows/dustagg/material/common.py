@@ -11,9 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 import platform
-import subprocess
 import sys
 import time
 from dataclasses import dataclass
@@ -230,12 +228,10 @@ def run_lmp(deck: str, variables: dict, np_ranks: int = 1, log: str | None = Non
             cwd=None) -> None:
     """Run a deck as a separate ``lmp`` process (``mpirun -np np_ranks`` when > 1); a failed
     run raises RuntimeError with the log's last lines."""
-    env = dict(os.environ)
-    lib = str(Path(sys.prefix) / "lib")
-    env["LD_LIBRARY_PATH"] = lib + (":" + env["LD_LIBRARY_PATH"] if env.get("LD_LIBRARY_PATH")
-                                    else "")
+    from ..decks import lmp_process
+
     cmd = lmp_command(deck, variables, np_ranks, log)
-    p = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    p = lmp_process(cmd, cwd=cwd, capture_output=True, text=True)
     if p.returncode != 0:
         tail = ""
         if log and Path(log).is_file():

@@ -26,7 +26,6 @@ import math
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -34,6 +33,7 @@ import numpy as np
 
 from ..aggregates.io import write_lammps_data
 from ..atomic import atomic_write_json
+from ..decks import lmp_process
 from .common import (Mat, Output, check_choice, check_int, check_positive, jsonable, lab_data,
                      lmp_command)
 from .packings import rbd_cake, rbd_periodic, settle_on_floor
@@ -256,15 +256,10 @@ class CompressRun:
             _truncate_force(force, rstep)
         else:
             force.unlink(missing_ok=True)
-        env = dict(os.environ)
-        lib = str(Path(sys.prefix) / "lib")
-        env["LD_LIBRARY_PATH"] = lib + (":" + env["LD_LIBRARY_PATH"]
-                                        if env.get("LD_LIBRARY_PATH") else "")
         cmd = lmp_command("material_compress.in", var, self.np,
                           log=str(self.folder / f"log.{max(rstep, 0)}.lammps"))
-        t0 = time.time()
-        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+        proc = lmp_process(cmd, wait=False, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.PIPE, text=True, start_new_session=True)
         bar = tqdm(total=nsteps, initial=max(rstep, 0), desc=f"compress N={self.n}",
                    unit="step", disable=not progress)
         done = max(rstep, 0)
