@@ -177,6 +177,26 @@ def test_resume_after_kill(tmp_path):
 
 
 @pytest.mark.mpi
+def test_chunk_log_names_what_the_stop_waits_for(tmp_path):
+    """Each chunk's progress line says which parts of the settled rule still hold the run
+    (quiet window, structure, big fragments meeting, traffic of small fragments), so a user
+    sees why a collision goes on; the line of the stopping chunk names none."""
+    import re
+
+    lines = []
+    camp = Campaign(tmp_path / "c")
+    assert not camp.run(expand_grid(spec(dv=(3.0,), b=(0.1,))),
+                        LammpsRunner(log=lines.append), stop_on_error=True).failed
+    assert lines[-1].endswith("-> settled") and "waiting for" not in lines[-1], lines[-1]
+    reasons = re.compile(r"^(quiet \d+% of the window|structure window|structure \d+\.\d% > "
+                         r"1\.0%|big fragments meet|traffic \d+ > 0\.4 monomers)$")
+    for ln in lines[:-1]:
+        assert "; waiting for " in ln, ln
+        for reason in ln.split("; waiting for ")[1].split(", "):
+            assert reasons.match(reason), (reason, ln)
+    assert "quiet 0% of the window" in lines[0] and "structure window" in lines[0], lines[0]
+
+
 def test_kept_instance_gives_the_fresh_instances_records(tmp_path):
     """LocalEngine keeps one LAMMPS instance from chunk to chunk (clear, variables reset): the
     records of two collisions, one of them removing fragments (the chunk after a removal sets

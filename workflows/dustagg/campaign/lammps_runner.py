@@ -642,6 +642,8 @@ class LammpsRunner:
                      f"{state['touched']}, {state['n_fragments']} fragment(s)"
                      + (f", removing {rm['n_atoms']} monomer(s) in {rm['n_fragments']} "
                         "free fragment(s)" if rm else "")
+                     + (f"; waiting for {', '.join(state['waiting'])}"
+                        if state.get("waiting") and not state["stop"] else "")
                      + (f" -> {state['stop']}" if state["stop"] else ""))
             if state["stop"]:
                 break
@@ -760,7 +762,20 @@ class LammpsRunner:
                 state["stop"] = "until"
         elif state["touched"]:
             traffic = state["exchanged_window"] + rep.pending_accretion
-            if quiet and compact and not rep.big_meet and traffic <= crit.accretion_tol * n:
+            # what the settled stop still waits for (the chunk's log line names it)
+            waiting = []
+            if not quiet:
+                waiting.append(f"quiet {(now - state['last_change_time']) / crit.settle_time:.0%}"
+                               " of the window")
+            if not compact:
+                waiting.append(f"structure {state['structure_change']:.1%} > "
+                               f"{crit.structure_tol:.1%}" if covered else "structure window")
+            if rep.big_meet:
+                waiting.append("big fragments meet")
+            if traffic > crit.accretion_tol * n:
+                waiting.append(f"traffic {traffic} > {crit.accretion_tol * n:g} monomers")
+            state["waiting"] = waiting
+            if not waiting:
                 state["stop"] = "settled"
         else:
             a_, b_ = ids <= n1, ids > n1
