@@ -228,7 +228,8 @@ class ContactKicks {
 // marks of those two slots; every change of the store's layout (a new or a removed slot), every
 // sum over pairs (forces, torques, energies, the kick list) and every error waits for commit().
 // So evaluate() may run on several threads at once, and commit() in the serial order of the
-// pairs gives the serial loop's results bit for bit (PairLoop::run).
+// pairs gives the serial loop's results bit for bit (PairLoop::run; the threads' block sums
+// take a continuing contact's force, torques and energies instead: to round-off).
 //
 // evaluate()'s outcome as it lies on the caller's stack: the force on i and x_i - x_j by value,
 // the torques, energies and a new record by pointer into the caller's Result and record
@@ -338,6 +339,13 @@ class PairLoop {
   NormalOptions opt;
   // largest overlap (units of delta0) of a new contact at a run's start; < 0: any
   double start_overlap = 2.0;
+  // the host tallies every interacting pair this step (virial or per-pair energy: LAMMPS'
+  // evflag). Only the threaded loop reads it: with it the threads' outcomes are all committed
+  // in the serial order of the pairs (the serial loop's results bit for bit); without it each
+  // thread adds its continuing contacts' forces, torques and energies into its block's own
+  // sums, reduced in block order after the loop (the serial loop's results to round-off,
+  // the same for every run with the same thread count)
+  bool tally_pairs = true;
   // this rank's largest a/R and creation overlap/deltac (validity warnings)
   double max_a_over_R = 0.0, max_create_over_deltac = 0.0;
   ContactKicks kicks;
@@ -429,12 +437,16 @@ class PairLoop {
   //
   // With nthreads > 1 (OpenMP) the list's atoms i are cut into nthreads contiguous blocks of
   // about equal work (neighbours + 64 x stored contacts); each thread evaluates the pairs of
-  // its block (evaluate(): no change of the store's layout, no shared sums) into its own list
-  // of outcomes, with its own rotation-matrix cache, maxima and mark count, and calls only
-  // hosts[thread]'s friction() hook. The outcomes are then committed in block order, which is
-  // the serial order of the pairs: the store's layout, every sum of forces, torques and
-  // energies, the tallies and the order of the kicks are those of the serial loop, bit for
-  // bit, whatever the thread count. hosts[0] gets the commits, errors and tallies; the
+  // its block (evaluate(): no change of the store's layout, no shared sums) with its own
+  // rotation-matrix cache, maxima and mark count, and calls only hosts[thread]'s friction()
+  // hook. A continuing contact's force, torques and energies go into the block's own arrays
+  // and sums (unless tally_pairs); every other outcome (new and broken contacts, kicks, errors;
+  // every outcome with tally_pairs) into the block's list, committed after the loop in block
+  // order, which is the serial order of the pairs: the store's layout and the order of the
+  // kicks are the serial loop's whatever the thread count, and so, with tally_pairs, are every
+  // sum and the tallies, bit for bit. The block sums are then added in block order (forces
+  // and torques in parallel over the atoms): round-off apart from the serial loop, identical
+  // from run to run at one thread count. hosts[0] gets the commits, errors and tallies; the
   // others (hosts[1..nthreads-1]) only friction().
   template <class Host, class Tag, class Tally>
   void run(Host *hosts, int nthreads, const Atoms<Tag> &at, ContactStore &st, const HalfList &list,
@@ -495,6 +507,8 @@ class PairLoop {
                                           work[inum] * b / nthreads) - work.begin());
     // the blocks are handed out by a counter, not by thread number: each is evaluated once
     // whatever team the OpenMP runtime forms (and whichever runtime: the host's may differ)
+    const bool sums = !tally_pairs;
+    const int nlocal = at.nlocal;
     std::atomic<int> next{0};
 #if defined(_OPENMP)
 #pragma omp parallel num_threads(nthreads)
@@ -505,6 +519,8 @@ class PairLoop {
       size_t n = 0, ncold = 0;
       double max_a = 0.0, max_c = 0.0;
       long nmarks = 0;
+      BlockSums bs;
+      if (sums) bs.begin(wk, nlocal);
       for (int ii = bounds[w]; ii < bounds[w + 1]; ++ii) {
         const int i = list.ilist[ii];
         const int *jlist = list.firstneigh[i];
@@ -516,10 +532,15 @@ class PairLoop {
           if (!evaluate(hosts[w], at, st, i, jlist[jj] & list.mask, res, scratch, v, ev,
                         wk.rot, max_a, max_c, nmarks))
             continue;
+          if (sums && v.kind == PairOutcome::CONTACT) {
+            bs.add(v, stepping, dt);
+            continue;
+          }
           if (n == wk.out.size()) wk.out.resize(wk.out.empty() ? 256 : 2 * wk.out.size());
           wk.out[n++].store(v, ev, wk.cold, ncold);
         }
       }
+      if (sums) bs.end(wk);
       wk.n = n;
       wk.max_a = max_a;
       wk.max_c = max_c;
@@ -536,6 +557,23 @@ class PairLoop {
         if (commit(hosts[0], at, st, o.view(c), c ? c->ev : no_event, t)) tally(o.i, o.j, t);
       }
     }
+    if (!sums) return;
+    for (int w = 0; w < nthreads; ++w)
+      for (int k = 0; k < Energy::COUNT; ++k) {
+        if (k < Energy::FIRST_DISSIPATED) st.elastic[k] += workers[w].e[k];
+        else st.dissipated[k] += workers[w].e[k];
+      }
+#if defined(_OPENMP)
+#pragma omp parallel for num_threads(nthreads) schedule(static)
+#endif
+    for (int i = 0; i < nlocal; ++i)
+      for (int w = 0; w < nthreads; ++w) {
+        const double *fw = &workers[w].f[3 * (size_t) i], *tw = &workers[w].t[3 * (size_t) i];
+        for (int k = 0; k < 3; ++k) {
+          at.f[i][k] += fw[k];
+          at.torque[i][k] += tw[k];
+        }
+      }
   }
 
  public:
@@ -571,6 +609,48 @@ class PairLoop {
     size_t n = 0;
     double max_a = 0.0, max_c = 0.0;
     long marks = 0;
+    // the block's sums of its continuing contacts (without tally_pairs): force and torque per
+    // local atom (3 each), the energy channels (elastic, and this step's dissipation)
+    UninitVector<double> f, t;
+    double e[Energy::COUNT];
+  };
+  // a block's sums while its thread evaluates it (energies in registers, written at end())
+  struct BlockSums {
+    double *f = nullptr, *t = nullptr;
+    double e[Energy::COUNT] = {0};
+    void begin(Worker &wk, int nlocal)
+    {
+      const size_t m = 3 * (size_t) nlocal;
+      if (wk.f.size() < m) {
+        wk.f.resize(m);
+        wk.t.resize(m);
+      }
+      f = wk.f.data();
+      t = wk.t.data();
+      std::memset(f, 0, m * sizeof(double));
+      std::memset(t, 0, m * sizeof(double));
+    }
+    // what commit() does for a continuing contact (PairOutcome::CONTACT), into the block's sums
+    void add(const PairView &o, bool stepping, double dt)
+    {
+      double *fi = f + 3 * (size_t) o.i, *ti = t + 3 * (size_t) o.i;
+      for (int k = 0; k < 3; ++k) {
+        fi[k] += o.f[k];
+        ti[k] += o.ti[k];
+      }
+      if (o.jlocal) {
+        double *fj = f + 3 * (size_t) o.j, *tj = t + 3 * (size_t) o.j;
+        for (int k = 0; k < 3; ++k) {
+          fj[k] -= o.f[k];
+          tj[k] += o.tj[k];
+        }
+      }
+      for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) e[k] += o.w * o.e[k];
+      if (stepping) e[Energy::D_DAMPING] += o.w * o.e[Energy::D_DAMPING] * dt;
+      if (o.friction)
+        for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) e[k] += o.w * o.e[k];
+    }
+    void end(Worker &wk) const { std::memcpy(wk.e, e, sizeof(e)); }
   };
   std::vector<Worker> workers;
   const ContactKicks::Event no_event{}; // commit()'s event of an outcome without a kick

@@ -1,5 +1,7 @@
 // Kernel tests of the threaded pair loop (kernels/pair_loop.h PairLoop::run, the loop of pair
-// jkr/dt/omp): on 2 and 4 threads it must give the serial loop's state bit for bit.
+// jkr/dt/omp): on 2 and 4 threads, with the host tallying every pair (tally_pairs), it must give
+// the serial loop's state bit for bit; without (the threads' block sums), the serial loop's
+// state to round-off from the same start, and the same state bit for bit in every run.
 //
 // Scene: a few hundred silica grains on a jittered cubic lattice, some pressed into contact,
 // with random velocities and spins (contacts form, break and slide, roll and twist with fix
@@ -8,10 +10,14 @@
 // shuffled order and rebuilt every 10 steps. Velocity Verlet with rotation. Each step of the
 // threaded run is compared with the serial run's: forces, torques, positions, velocities,
 // spins, every stored contact (partner order and record bytes), the elastic energies and the
-// dissipation channels, and the tallies (sum over the interacting pairs). The comparison is
-// exact: the threaded loop commits the pairs in the serial order (kernels/pair_loop.h), so a
-// dropped or reordered reduction, a kick queued in another order or a store write lost to a
-// race shows up as a difference, not as round-off within a tolerance.
+// dissipation channels, and the tallies (sum over the interacting pairs). With tally_pairs the
+// comparison is exact: the threaded loop commits the pairs in the serial order
+// (kernels/pair_loop.h), so a dropped or reordered reduction, a kick queued in another order or
+// a store write lost to a race shows up as a difference, not as round-off within a tolerance.
+// The block sums are checked step by step from the serial run's state (copied before each
+// step, so that round-off cannot grow into a different trajectory): store, kicks and maxima
+// exactly, forces, torques, velocities, spins and energies to round-off; and two runs of them
+// against each other exactly (a race or an unordered reduction differs between runs).
 #include "adapter.h"
 #include "friction.h"
 #include "pair_loop.h"
@@ -155,8 +161,20 @@ struct Cluster {
     firstneigh.assign(n, nullptr);
     for (int i = 0; i < nlocal; ++i) firstneigh[i] = &neigh[start[i]];
   }
+  // every state that a step reads (the other members are the run's fixed set-up)
+  void copy_state_from(const Cluster &o)
+  {
+    xs = o.xs;
+    vs = o.vs;
+    fs = o.fs;
+    ws = o.ws;
+    ts = o.ts;
+    store = o.store;
+  }
+  bool tallies = true; // the host tallies every pair (PairLoop::tally_pairs)
   void compute(int nthreads, bool stepping)
   {
+    loop.tally_pairs = tallies;
     std::fill(fs.begin(), fs.end(), 0.0);
     std::fill(ts.begin(), ts.end(), 0.0);
     hosts.assign(std::max(1, nthreads), FrictionHost());
@@ -209,16 +227,25 @@ struct Cluster {
   }
 };
 
-// exact equality of two runs' states; the first difference is reported
-::testing::AssertionResult same_state(const Cluster &a, const Cluster &b)
+// Two runs' states compared; the first difference is reported. tol < 0: exact (bit for bit,
+// the tallies too); tol >= 0: forces, torques, positions, velocities, spins and energy channels
+// within tol of each array's largest magnitude (round-off), the rest exact.
+::testing::AssertionResult compare_state(const Cluster &a, const Cluster &b, double tol)
 {
-  auto vec = [](const char *what, const std::vector<double> &p,
-                const std::vector<double> &q) -> ::testing::AssertionResult {
+  auto eq = [tol](double p, double q, double scale) {
+    return tol < 0.0 ? std::memcmp(&p, &q, sizeof(double)) == 0
+                     : std::fabs(p - q) <= tol * scale;
+  };
+  auto vec = [&](const char *what, const std::vector<double> &p,
+                 const std::vector<double> &q) -> ::testing::AssertionResult {
+    double scale = 0.0;
+    for (double x : p) scale = std::max(scale, std::fabs(x));
     for (size_t k = 0; k < p.size(); ++k)
-      if (std::memcmp(&p[k], &q[k], sizeof(double)) != 0)
+      if (!eq(p[k], q[k], scale))
         return ::testing::AssertionFailure()
                << what << "[" << k / 3 << "][" << k % 3 << "]: " << p[k] << " vs " << q[k]
-               << " (relative " << (p[k] - q[k]) / std::max(std::fabs(p[k]), 1e-300) << ")";
+               << " (relative " << (p[k] - q[k]) / std::max(std::fabs(p[k]), 1e-300)
+               << ", largest " << scale << ")";
     return ::testing::AssertionSuccess();
   };
   for (auto r : {vec("f", a.fs, b.fs), vec("torque", a.ts, b.ts), vec("x", a.xs, b.xs),
@@ -238,15 +265,18 @@ struct Cluster {
         return ::testing::AssertionFailure() << "atom " << i << " slot " << s << ": record";
     }
   }
-  for (int k = 0; k < Energy::COUNT; ++k) {
-    if (std::memcmp(&a.store.elastic[k], &b.store.elastic[k], sizeof(double)) != 0 ||
-        std::memcmp(&a.store.dissipated[k], &b.store.dissipated[k], sizeof(double)) != 0)
+  double escale = 0.0;
+  for (int k = 0; k < Energy::COUNT; ++k)
+    escale = std::max({escale, std::fabs(a.store.elastic[k]), std::fabs(a.store.dissipated[k])});
+  for (int k = 0; k < Energy::COUNT; ++k)
+    if (!eq(a.store.elastic[k], b.store.elastic[k], escale) ||
+        !eq(a.store.dissipated[k], b.store.dissipated[k], escale))
       return ::testing::AssertionFailure() << "energy channel " << k << ": elastic "
                                            << a.store.elastic[k] << " vs " << b.store.elastic[k]
                                            << ", dissipated " << a.store.dissipated[k] << " vs "
                                            << b.store.dissipated[k];
-  }
-  if (a.tallied != b.tallied || std::memcmp(a.tally, b.tally, sizeof(a.tally)) != 0)
+  if (tol < 0.0 &&
+      (a.tallied != b.tallied || std::memcmp(a.tally, b.tally, sizeof(a.tally)) != 0))
     return ::testing::AssertionFailure() << "tallies: " << a.tallied << " vs " << b.tallied;
   if (a.queued != b.queued)
     return ::testing::AssertionFailure() << "kick lists: " << a.queued.size() << " vs "
@@ -255,6 +285,10 @@ struct Cluster {
       a.loop.max_create_over_deltac != b.loop.max_create_over_deltac)
     return ::testing::AssertionFailure() << "validity maxima";
   return ::testing::AssertionSuccess();
+}
+::testing::AssertionResult same_state(const Cluster &a, const Cluster &b)
+{
+  return compare_state(a, b, -1.0);
 }
 
 void threaded_equals_serial(int nthreads)
@@ -291,7 +325,57 @@ void threaded_equals_serial(int nthreads)
   EXPECT_GT(dis[Energy::D_TWIST], 0.0);
 }
 
+// the block sums (no tallies): each step from the serial run's state, then compared
+void block_sums_equal_serial(int nthreads)
+{
+  Cluster serial, threaded;
+  threaded.tallies = false;
+  serial.build_list(1u);
+  threaded.build_list(1u);
+  serial.compute(1, false);
+  threaded.compute(nthreads, false);
+  ASSERT_TRUE(compare_state(serial, threaded, 1e-13)) << "setup";
+  long exact = 0, fewer_tallies = 0;
+  for (int s = 1; s <= 300; ++s) {
+    threaded.copy_state_from(serial);
+    serial.step(1, s);
+    threaded.step(nthreads, s);
+    ASSERT_TRUE(compare_state(serial, threaded, 1e-13)) << "step " << s << " on " << nthreads
+                                                       << " threads";
+    exact += same_state(serial, threaded) ? 1 : 0;
+    fewer_tallies += threaded.tallied < serial.tallied ? 1 : 0;
+  }
+  // the block sums were taken (their pairs are not tallied) and do reorder the sums
+  EXPECT_EQ(fewer_tallies, 300);
+  EXPECT_LT(exact, 300) << "no step differed from the serial loop by round-off";
+}
+
 } // namespace
+
+TEST(PairThreads, BlockSumsEqualTheSerialLoopToRoundOffOnTwoThreads) { block_sums_equal_serial(2); }
+
+TEST(PairThreads, BlockSumsEqualTheSerialLoopToRoundOffOnFourThreads)
+{
+  block_sums_equal_serial(4);
+}
+
+// the block sums give the same state bit for bit in every run (blocks handed out by a counter,
+// summed in block order): two runs of 300 steps on 3 threads
+TEST(PairThreads, BlockSumsAreTheSameInEveryRun)
+{
+  Cluster a, b;
+  a.tallies = b.tallies = false;
+  a.build_list(1u);
+  b.build_list(1u);
+  a.compute(3, false);
+  b.compute(3, false);
+  ASSERT_TRUE(same_state(a, b)) << "setup";
+  for (int s = 1; s <= 300; ++s) {
+    a.step(3, s);
+    b.step(3, s);
+    ASSERT_TRUE(same_state(a, b)) << "step " << s;
+  }
+}
 
 TEST(PairThreads, TwoThreadsEqualTheSerialLoopBitForBit) { threaded_equals_serial(2); }
 

@@ -1,12 +1,15 @@
 """pair jkr/dt/omp (the threaded pair, kernels/pair_loop.h PairLoop::run) gives pair jkr/dt's
-trajectory, contacts and energy channels bit for bit: at 1 and 2 threads, through LAMMPS'
-`-sf omp` suffix (which also swaps fix nve/sphere for nve/sphere/omp), across a restart written
-and read by the omp style, and with 2 MPI ranks of 2 threads each.
+trajectory, contacts and energy channels: bit for bit on 1 thread, to round-off on 2 (the
+threads sum their continuing contacts per block: docs/contact-model.md, "Threads"), the same bit
+for bit in every run on 2 threads, through LAMMPS' `-sf omp` suffix (which also swaps fix
+nve/sphere for nve/sphere/omp), across a restart written and read by the omp style, and with 2
+MPI ranks of 2 threads each.
 
 Scene: a 500-grain BPCA with random monomer velocities (~0.1 m/s) and friction on (fix
 rolling/dt, all dofs), so contacts form, break, slide, roll and twist from the first steps;
-3000 steps at the deck's dt. The comparison is exact (the threaded loop commits its pairs in
-the serial order: docs/contact-model.md, "Threads"), which is stronger than round-off.
+3000 steps at the deck's dt. "To round-off": after the 3000 steps positions within 1e-10 r0,
+velocities within 1e-9 m/s, every energy channel within 1e-9 of the energy scale and the same
+number of contacts (measured: 1.4e-13 r0 and 1e-11 m/s at 2 threads).
 
 OMP_WAIT_POLICY=passive: the shared test machine has 2 cores, most of the time busy; spinning
 OpenMP threads would make the runs slow there, not different."""
@@ -78,6 +81,33 @@ def assert_same(name, got, ref):
     assert en == en0, f"{name}: energy channels differ:\n{en}\n{en0}"
 
 
+def assert_close(name, got, ref, tmp=None, names=None):
+    """Agreement to round-off (module docstring); with ``tmp``/``names`` also the same number
+    of contacts at the end (the logs' v_ncontact)."""
+    rows, en = got
+    rows0, en0 = ref
+    assert np.array_equal(rows[:, 0], rows0[:, 0]), f"{name}: atom IDs differ"
+    dx = np.abs(rows[:, 3:6] - rows0[:, 3:6]).max() / R0
+    dv = np.abs(rows[:, 6:9] - rows0[:, 6:9]).max()
+    assert dx < 1e-10 and dv < 1e-9, f"{name}: positions differ by {dx:.2e} r0, velocities by {dv:.2e} m/s"
+    e, e0 = np.array([float(v) for v in en]), np.array([float(v) for v in en0])
+    assert e[0] == e0[0], f"{name}: step {e[0]} vs {e0[0]}"
+    scale = np.abs(e0[1:]).max()
+    assert np.abs(e[1:] - e0[1:]).max() <= 1e-9 * scale, (
+        f"{name}: energy channels differ beyond round-off:\n{en}\n{en0}")
+    if tmp is not None:
+        assert ncontact(tmp, names[0]) == ncontact(tmp, names[1]), f"{name}: contact count"
+
+
+def ncontact(tmp, name):
+    """The last thermo line's v_ncontact of a run's log."""
+    lines = log_text(tmp, name).splitlines()
+    head = [i for i, l in enumerate(lines) if l.split()[:2] == ["Step", "Time"]][-1]
+    col = lines[head].split().index("v_ncontact")
+    rows = [l.split() for l in lines[head + 1:] if l.split() and l.split()[0].isdigit()]
+    return float(rows[-1][col])
+
+
 def test_omp_style_equals_serial_at_1_and_2_threads(agitated, tmp_path):
     ref = run(tmp_path, "serial", data=agitated)
     en = [float(v) for v in ref[1]]
@@ -85,15 +115,22 @@ def test_omp_style_equals_serial_at_1_and_2_threads(agitated, tmp_path):
     assert en[8] > 0 and en[9] > 0, "rolling and sliding dissipated"
     for n in (1, 2):
         got = run(tmp_path, f"omp{n}", data=agitated, extra=omp(n))
-        assert_same(f"jkr/dt/omp, {n} thread(s)", got, ref)
+        if n == 1:
+            assert_same("jkr/dt/omp, 1 thread", got, ref)  # the serial loop itself
+        else:
+            assert_close(f"jkr/dt/omp, {n} threads", got, ref, tmp_path, (f"omp{n}", "serial"))
         log = log_text(tmp_path, f"omp{n}")
         assert f"1 MPI tasks x {n} OpenMP threads" in log, "the thread count of package omp"
         assert "pair jkr/dt/omp" in log
+    # the same 2-thread run again: bit for bit (block sums added in block order)
+    assert_same("jkr/dt/omp, 2 threads, second run", run(tmp_path, "omp2b", data=agitated,
+                                                           extra=omp(2)),
+                run(tmp_path, "omp2", data=agitated, extra=omp(2)))
     # the OPENMP package's convention: -sf omp turns the deck's styles into their /omp
     # versions where they exist (pair jkr/dt -> jkr/dt/omp from the plugin, nve/sphere/omp)
     got = run(tmp_path, "sf2", data=agitated, extra=("-pk", "omp", "2", "-sf", "omp"))
     assert "pair jkr/dt/omp" in log_text(tmp_path, "sf2")
-    assert_same("-sf omp, 2 threads", got, ref)
+    assert_close("-sf omp, 2 threads", got, ref, tmp_path, ("sf2", "serial"))
 
 
 def test_restart_under_the_omp_style(agitated, tmp_path):
@@ -108,19 +145,11 @@ def test_restart_under_the_omp_style(agitated, tmp_path):
               extra=("-pk", "omp", "2"))
     log = log_text(tmp_path, "rest_omp")
     assert "pair jkr/dt/omp" in log and "1 MPI tasks x 2 OpenMP threads" in log
-    assert_same("restarted jkr/dt/omp", got, ref)
+    assert_close("restarted jkr/dt/omp", got, ref, tmp_path, ("rest_omp", "rest_serial"))
     # and the restarted run continued the stored contacts: same count as the continuous run
     # at the end (thermo column v_ncontact)
     cont = run(tmp_path, "cont_omp", data=agitated, extra=omp(2))
-
-    def ncontact(name):
-        lines = log_text(tmp_path, name).splitlines()
-        head = [i for i, l in enumerate(lines) if l.split()[:2] == ["Step", "Time"]][-1]
-        col = lines[head].split().index("v_ncontact")
-        rows = [l.split() for l in lines[head + 1:] if l.split() and l.split()[0].isdigit()]
-        return float(rows[-1][col])
-
-    assert ncontact("rest_omp") == ncontact("cont_omp")
+    assert ncontact(tmp_path, "rest_omp") == ncontact(tmp_path, "cont_omp")
     e_rest = np.array([float(v) for v in got[1][5:11]])
     e_cont = np.array([float(v) for v in cont[1][5:11]])
     scale = float(cont[1][11]) + float(cont[1][12])  # ke + rot at the end
@@ -133,4 +162,4 @@ def test_two_ranks_of_two_threads_equal_two_ranks_serial(agitated, tmp_path):
     ref = run(tmp_path, "np2", data=agitated, nsteps=300, np_=2)
     got = run(tmp_path, "np2_omp2", data=agitated, nsteps=300, np_=2, extra=omp(2))
     assert "2 MPI tasks x 2 OpenMP threads" in log_text(tmp_path, "np2_omp2")
-    assert_same("np 2 x 2 threads", got, ref)
+    assert_close("np 2 x 2 threads", got, ref, tmp_path, ("np2_omp2", "np2"))
