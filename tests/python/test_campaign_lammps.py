@@ -54,6 +54,42 @@ def test_placement_gap_equals_requested(b):
         assert s.velocities[0, 0] - s.velocities[-1, 0] == pytest.approx(s.dv)
 
 
+def test_seeded_aggregates_built_once_per_process():
+    """The collisions of a grid share their aggregates: a seeded builder's aggregate is built
+    once per process and handed out as a copy (the same monomers, no shared arrays); an
+    unseeded one is built anew each time."""
+    from dustagg.campaign import placement
+    from dustagg.materials import get_material
+
+    mat = get_material("silica")
+    entry = {"builder": "bpca", "params": {"n": 30, "seed": 101}}
+    placement._BUILT.clear()
+    a = placement.build_aggregate(entry, mat)
+    key = next(iter(placement._BUILT))
+    placement._BUILT[key].positions[:] += 1.0  # a second build would not see this...
+    b = placement.build_aggregate(entry, mat)
+    assert not np.array_equal(a.positions, b.positions)  # ...a cached one does
+    placement._BUILT.clear()
+    a = placement.build_aggregate(entry, mat)
+    b = placement.build_aggregate(entry, mat)
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(a.radii, b.radii)
+    b.positions[0] += 1.0  # the caller's copy is its own
+    assert np.array_equal(placement.build_aggregate(entry, mat).positions, a.positions)
+    free = {"builder": "bpca", "params": {"n": 30}}
+    placement.build_aggregate(free, mat)
+    assert len(placement._BUILT) == 1
+    # the collision set-up of the grid's second point equals a fresh build's
+    sp = expand_grid(spec(n=40, b=(0.0, 0.3), seeds=(3,)))
+    fresh = []
+    for p in sp:
+        placement._BUILT.clear()
+        fresh.append(collision_setup(p))
+    cached = [collision_setup(p) for p in sp]  # both from the cache now
+    for f, c in zip(fresh, cached):
+        assert np.array_equal(f.positions, c.positions) and np.array_equal(f.velocities,
+                                                                            c.velocities)
+
+
 def test_geometric_miss_needs_no_lammps(tmp_path):
     camp = Campaign(tmp_path)
     sp = expand_grid(spec(b=(1.0,)))[0]

@@ -7,6 +7,7 @@ benchmarks run the very same files, setting their ``index`` variables (``-var NA
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import signal
 import subprocess
@@ -17,8 +18,10 @@ from pathlib import Path
 from .plugin import new_lammps
 
 
+@functools.lru_cache(maxsize=None)
 def deck_path(name: str) -> Path:
-    """Path of deck ``name`` (e.g. ``"wall_sticking.in"``) from the package or the source tree."""
+    """Path of deck ``name`` (e.g. ``"wall_sticking.in"``) from the package or the source tree
+    (found once per name and process: the campaign runner asks for it at every chunk)."""
     # the source tree first (a checkout, editable install), then the copy inside a wheel
     candidates = [Path(__file__).resolve().parents[2] / "inputs" / name,
                   resources.files("dustagg").joinpath("inputs", name)]

@@ -21,10 +21,12 @@ Atoms 1..N1 are aggregate 1, N1+1..N1+N2 aggregate 2 (all of type 1).
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import inspect
 import json
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -78,11 +80,29 @@ def build_aggregate(entry: dict, material: Material):
         params.setdefault("density", material.rho)
     if "progress" in sig:
         params.setdefault("progress", False)
+    # a seeded builder is deterministic: the collisions of a grid that share an aggregate (the
+    # impact parameters and orientations of one pair) build it once per process
+    key = None
+    if params.get("seed") is not None:
+        key = (name, json.dumps(params, sort_keys=True, default=repr))
+        if key in _BUILT:
+            _BUILT.move_to_end(key)
+            return copy.deepcopy(_BUILT[key])
     try:
-        return fn(**params)
+        agg = fn(**params)
     except TypeError as exc:
         raise StatePointError(f"collision_setup: builder {name!r} params {entry.get('params')} "
                               f"rejected: {exc}") from None
+    if key is not None:
+        _BUILT[key] = copy.deepcopy(agg)
+        while len(_BUILT) > _BUILT_MAX:
+            _BUILT.popitem(last=False)
+    return agg
+
+
+#: seeded aggregates built in this process (least recently used dropped beyond _BUILT_MAX)
+_BUILT: "OrderedDict[tuple, object]" = OrderedDict()
+_BUILT_MAX = 16
 
 
 def load_aggregate(entry: dict):
