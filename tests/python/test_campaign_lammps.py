@@ -351,3 +351,30 @@ def test_relaxed_aggregate_stays_intact(tmp_path):
     assert mean - 3 * err > 1.0, (
         f"unrelaxed BPCA are expected to shed grains: extra fragments {extra}, "
         f"mean {mean:.2f} +- {err:.2f}")
+
+
+def test_kept_instance_keeps_logging_warnings(tmp_path):
+    """LAMMPS counts warnings per instance and, past 100, suppresses every later one; `clear`
+    does not reset the count. A kept instance (LocalEngine, ~2 warnings per chunk from fix
+    rolling/dt at the outcome dt) must still write a late chunk's warnings (e.g. pair jkr/dt's
+    validity warnings) into that chunk's log, as a fresh instance does."""
+    from dustagg.campaign.lammps_runner import DECK
+    from dustagg.decks import run_deck
+
+    sp = expand_grid(spec(n=16, dv=(3.0,), b=(0.0,)))[0]
+    setup = collision_setup(sp)
+    data = tmp_path / "c.data"
+    setup.write_data(data)
+    v = {"data": data, "nsteps": 0, "friction_dt": 0, "restart_out": tmp_path / "r",
+         "final": tmp_path / "f", "contacts": tmp_path / "c", "energies": tmp_path / "e"}
+    lmp = None
+    try:
+        for k in range(60):
+            log = tmp_path / f"{k}.log"
+            lmp = run_deck(DECK, v, log=str(log), lmp=lmp)
+        text = log.read_text()
+        assert "Too many warnings" not in text
+        assert "WARNING: fix rolling/dt: timestep" in text, text[-2000:]
+    finally:
+        if lmp is not None:
+            lmp.close()

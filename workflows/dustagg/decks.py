@@ -38,8 +38,10 @@ def run_deck(name: str, variables: dict | None = None, comm=None, log=None, scre
     instance that has the plugin loaded; returns the instance (the caller closes it).
 
     With ``lmp`` (an instance a deck ran in before) the deck runs there instead, as in a new
-    one: ``clear``, every variable deleted and ``variables`` defined as ``index`` variables
-    (what ``-var`` does), the log switched to ``log``; this saves the instance's start-up."""
+    one: ``clear``, the instance's warning count reset (LAMMPS suppresses every warning after
+    its 100th, and ``clear`` keeps the count: a long campaign's later chunks would log none),
+    every variable deleted and ``variables`` defined as ``index`` variables (what ``-var``
+    does), the log switched to ``log``; this saves the instance's start-up."""
     vals = {str(k): [str(x) for x in (v if isinstance(v, (list, tuple)) else [v])]
             for k, v in (variables or {}).items()}
     if lmp is None:
@@ -47,6 +49,7 @@ def run_deck(name: str, variables: dict | None = None, comm=None, log=None, scre
         lmp = new_lammps(args=args, comm=comm, log=log, screen=screen)
     else:
         lmp.command("clear")
+        lmp.command("thermo_modify warn reset")
         for var in lmp.available_ids("variable"):
             lmp.command(f"variable {var} delete")
         for k, v in vals.items():
