@@ -365,3 +365,49 @@ def test_code_versions_are_recorded_and_counted(tmp_path):
     cost = study_cost([a] + recs[1:], index)
     assert sum(sum(c["code"].values()) for c in cost) == 6
     assert [c["code"] for c in cost if c["energy"] == 0.229][0]["unrecorded"] == 3
+
+
+def test_rerun_comparison_reports_what_moved(tmp_path, capsys):
+    """benchmarks/recipe_rerun_compare.py: the shipped records against themselves are the same
+    collision by collision and in the tables; a record whose outcome changed is named with
+    both outcomes, and a state point the shipped study lacks is refused."""
+    import csv
+    import runpy
+    import shutil
+    import sys
+
+    from conftest import ROOT
+
+    grid = ROOT / "data" / "recipe-study" / "grid"
+    script = str(ROOT / "benchmarks" / "recipe_rerun_compare.py")
+
+    def run(*args):
+        argv, sys.argv = sys.argv, [script, *map(str, args)]
+        try:
+            runpy.run_path(script, run_name="__main__")
+        finally:
+            sys.argv = argv
+        return capsys.readouterr().out
+
+    out = run(grid, grid / "records", grid / "tables")
+    assert "same outcome (largest fraction, fragments >= 4, C_phi) 729/729" in out
+    assert "s)" in out and "+0.0s" in out
+    new = tmp_path / "records"
+    shutil.copytree(grid / "records", new)
+    rows = list(csv.DictReader(open(new / "collisions.csv")))
+    hit = next(r for r in rows if r["stop"] == "settled" and float(r["largest_fraction"]) < 1)
+    hit["largest_fraction"] = "0.123456"
+    with open(new / "collisions.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    out = run(grid, new, grid / "tables")
+    assert "same outcome (largest fraction, fragments >= 4, C_phi) 728/729" in out
+    assert f"{hit['run_id'][:8]}" in out and "-> 0.1235" in out
+    rows[0]["run_id"] = "f" * 32
+    with open(new / "collisions.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    with pytest.raises(SystemExit, match="not the same state points"):
+        run(grid, new, grid / "tables")
