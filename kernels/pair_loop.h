@@ -631,6 +631,9 @@ class PairLoop {
       std::memset(t, 0, m * sizeof(double));
     }
     // what commit() does for a continuing contact (PairOutcome::CONTACT), into the block's sums
+    // (kept beside commit()'s lines rather than shared with them: one helper for both, tried
+    // 2026-12-17, left the results bit for bit but cost the serial pair 0.8-1.6 % more
+    // instructions through GCC's register allocation of the inlined kernels)
     void add(const PairView &o, bool stepping, double dt)
     {
       double *fi = f + 3 * (size_t) o.i, *ti = t + 3 * (size_t) o.i;

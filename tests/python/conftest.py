@@ -141,3 +141,11 @@ def write_agitated_bpca(path, n, r0, seed, velocity_seed, speed=0.1):
     finally:
         lmp.close()
     return path
+
+
+def thermo_rows(log):
+    """The thermo rows of the last run in a LAMMPS log file, as dicts keyed by column name."""
+    lines = Path(log).read_text().splitlines()
+    head = [i for i, l in enumerate(lines) if l.split()[:2] == ["Step", "Time"]][-1]
+    rows = [l for l in lines[head + 1:] if l.split() and l.split()[0].isdigit()]
+    return [dict(zip(lines[head].split(), map(float, r.split()))) for r in rows]

@@ -20,7 +20,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import lmp_exe, mpirun_exe
+from conftest import lmp_exe, mpirun_exe, thermo_rows
 from dustagg.decks import deck_path
 
 N = 500
@@ -101,11 +101,7 @@ def assert_close(name, got, ref, tmp=None, names=None):
 
 def ncontact(tmp, name):
     """The last thermo line's v_ncontact of a run's log."""
-    lines = log_text(tmp, name).splitlines()
-    head = [i for i, l in enumerate(lines) if l.split()[:2] == ["Step", "Time"]][-1]
-    col = lines[head].split().index("v_ncontact")
-    rows = [l.split() for l in lines[head + 1:] if l.split() and l.split()[0].isdigit()]
-    return float(rows[-1][col])
+    return thermo_rows(tmp / f"{name}.log")[-1]["v_ncontact"]
 
 
 def test_omp_style_equals_serial_at_1_and_2_threads(agitated, tmp_path):
@@ -113,8 +109,9 @@ def test_omp_style_equals_serial_at_1_and_2_threads(agitated, tmp_path):
     en = [float(v) for v in ref[1]]
     assert en[5] > 0 and en[6] > 0, "contacts broke and formed (break, asperity channels)"
     assert en[8] > 0 and en[9] > 0, "rolling and sliding dissipated"
+    runs = {}
     for n in (1, 2):
-        got = run(tmp_path, f"omp{n}", data=agitated, extra=omp(n))
+        got = runs[n] = run(tmp_path, f"omp{n}", data=agitated, extra=omp(n))
         if n == 1:
             assert_same("jkr/dt/omp, 1 thread", got, ref)  # the serial loop itself
         else:
@@ -124,8 +121,7 @@ def test_omp_style_equals_serial_at_1_and_2_threads(agitated, tmp_path):
         assert "pair jkr/dt/omp" in log
     # the same 2-thread run again: bit for bit (block sums added in block order)
     assert_same("jkr/dt/omp, 2 threads, second run", run(tmp_path, "omp2b", data=agitated,
-                                                           extra=omp(2)),
-                run(tmp_path, "omp2", data=agitated, extra=omp(2)))
+                                                           extra=omp(2)), runs[2])
     # the OPENMP package's convention: -sf omp turns the deck's styles into their /omp
     # versions where they exist (pair jkr/dt -> jkr/dt/omp from the plugin, nve/sphere/omp)
     got = run(tmp_path, "sf2", data=agitated, extra=("-pk", "omp", "2", "-sf", "omp"))

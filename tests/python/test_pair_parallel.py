@@ -8,7 +8,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import lmp_exe, mpirun_exe
+from conftest import lmp_exe, mpirun_exe, thermo_rows
 from dustagg.decks import deck_path
 
 N = 1000
@@ -47,16 +47,8 @@ def run(tmp, name, np_, data=None, restart=None, newton="on", nsteps=STEPS, rest
     return rows[np.argsort(rows[:, 0])]
 
 
-def thermo_rows(tmp, name):
-    """The thermo rows of the (last) run of a log, as dicts."""
-    lines = (tmp / f"{name}.log").read_text().splitlines()
-    head = [i for i, l in enumerate(lines) if l.split()[:2] == ["Step", "Time"]][-1]
-    rows = [l for l in lines[head + 1:] if l.split() and l.split()[0].isdigit()]
-    return [dict(zip(lines[head].split(), map(float, r.split()))) for r in rows]
-
-
 def thermo_last(tmp, name):
-    return thermo_rows(tmp, name)[-1]
+    return thermo_rows(tmp / f"{name}.log")[-1]
 
 
 @pytest.mark.parametrize("friction", ["off", "on"])
@@ -88,7 +80,7 @@ def test_ranks_newton_restart_agree(agitated_bpca, tmp_path, friction):
     # same contact count and energies in the restarted run's last thermo line
     t_rest = thermo_last(tmp_path, "rest")
     assert t_rest["v_ncontact"] == t_ref["v_ncontact"]
-    rows0 = thermo_rows(tmp_path, "np1_on")[0]
+    rows0 = thermo_rows(tmp_path / "np1_on.log")[0]
     e_in = rows0["c_ke"] + rows0["c_rot"]  # the kinetic energy put in: the budget's scale
     assert (t_rest["v_etot"] - t_ref["v_etot"]) / e_in == pytest.approx(0.0, abs=1e-7), (
         "energy budget after a restart")
@@ -100,7 +92,7 @@ def test_ranks_newton_restart_agree(agitated_bpca, tmp_path, friction):
     # on at T_s/50 = T/115. Measured drifts at T/50: 3.6e-3 (friction off), at T/100 1.7e-3,
     # at T/200 7.8e-4 over the same time: the error is the integrator's, not the bookkeeping's.
     def drift_of(name):
-        rows = thermo_rows(tmp_path, name)
+        rows = thermo_rows(tmp_path / f"{name}.log")
         return abs(rows[-1]["v_etot"] - rows[0]["v_etot"]) / (rows[0]["c_ke"] + rows[0]["c_rot"])
 
     drift = drift_of("np1_on")
