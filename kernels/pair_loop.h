@@ -14,6 +14,7 @@
 //                            double rsum)   a new contact too deep at the start of a run
 //   void capacity_error(int atom)           ContactStore::add() found the atom full
 //   void one_sided_error(int64_t tag_i, int64_t tag_j)   a local pair stored on one atom only
+//                       (found at the end of the step, ContactStore::sweep_unseen())
 // Each may throw or abort (error->one); if it returns, the pair is skipped.
 #pragma once
 
@@ -241,8 +242,10 @@ struct PairHead {
   int i, j;
   unsigned char kind; // PairOutcome::Kind
   bool jlocal;
-  bool kick;     // ev holds a creation or break impulse for the kick list
-  bool friction; // friction events this step (e[D_ROLL..D_TWIST] to book)
+  bool kick;         // ev holds a creation or break impulse for the kick list
+  unsigned char fric; // FRICTION: friction evaluated (torques, springs' energies e[ROLL..TWIST]);
+                      // EVENTS: friction events this step (e[D_ROLL..D_TWIST] to book)
+  enum : unsigned char { FRICTION = 1, EVENTS = 2 };
 };
 
 struct PairView : PairHead {
@@ -268,7 +271,7 @@ struct PairOutcomeCold {
 };
 
 struct PairOutcome : PairHead {
-  enum Kind : unsigned char { CONTACT, CREATED, BROKEN, START_OVERLAP, ONE_SIDED };
+  enum Kind : unsigned char { CONTACT, CREATED, BROKEN, START_OVERLAP };
   int cold; // index of this outcome's PairOutcomeCold, or -1 (a continuing contact)
   double w;
   double f[3];
@@ -297,7 +300,6 @@ struct PairOutcome : PairHead {
     }
     if (kind == START_OVERLAP) return;
     w = v.w;
-    if (kind == ONE_SIDED) return;
     for (int k = 0; k < Energy::COUNT; ++k) e[k] = v.e[k];
     if (kind == BROKEN) return; // no force, torques or record
     for (int k = 0; k < 3; ++k) {
@@ -414,7 +416,10 @@ class PairLoop {
   {
     st.add_marks(marks);
     marks = 0;
-    st.sweep_unseen(at.nlocal);
+    int64_t one_sided[2];
+    if (st.sweep_unseen(at.nlocal, at.tag, one_sided) > 0)
+      host.one_sided_error(one_sided[0], one_sided[1]);
+    st.mirrors_pending(at.nlocal, at.tag);
     kicks.resolve(host, at.v, at.rmass, at.nlocal, opt, 0.5 * dt, st.dissipated);
   }
 
@@ -650,7 +655,7 @@ class PairLoop {
       }
       for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) e[k] += o.w * o.e[k];
       if (stepping) e[Energy::D_DAMPING] += o.w * o.e[Energy::D_DAMPING] * dt;
-      if (o.friction)
+      if (o.fric & PairHead::EVENTS)
         for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) e[k] += o.w * o.e[k];
     }
     void end(Worker &wk) const { std::memcpy(wk.e, e, sizeof(e)); }
@@ -674,12 +679,16 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   const double rsq = delx * delx + dely * dely + delz * delz;
   if (rsq >= cutsq[itype][jtype]) return false; // beyond any contact's reach: no lookup
   const Tag tagi = at.tag[i], tagj = at.tag[j];
-  const int si = st.find(i, tagj);
+  const bool jlocal = j < nlocal;
+  // the copy of the record this step updates (ContactStore: the authority): on the lower-ID
+  // atom when both are local, else on i (the other rank, or the image, updates its own)
+  const bool on_j = jlocal && tagj < tagi;
+  const int h = on_j ? j : i;
+  const int si = st.find(h, on_j ? tagi : tagj);
   if (si < 0) { // cheap reject of grains that do not touch
     const double rs = at.radius[i] + at.radius[j];
     if (rsq > rs * rs) return false;
   }
-  const bool jlocal = j < nlocal;
   // canonical orientation: a = lower atom ID
   const bool iu = tagi < tagj;
   const int a = iu ? i : j, b = iu ? j : i;
@@ -698,7 +707,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   g.mj = at.rmass[b];
 
   // a new contact's record is built in the scratch and stored by commit()
-  double *rec = si >= 0 ? st.record(i, si) : scratch;
+  double *rec = si >= 0 ? st.record(h, si) : scratch;
   const MixedMaterial &mm = mix[itype][jtype];
   const bool mono = g.ri == maxrad[itype] && g.rj == maxrad[jtype];
   jkr::Scales own_s; // polydisperse: this pair's scales; like grains use the type pair's
@@ -712,7 +721,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   o.tagj = tagj;
   o.jlocal = jlocal;
   o.kick = false;
-  o.friction = false;
+  o.fric = 0;
   if (status == Status::CREATED) {
     const double dcr = rec[Record::DELTA];
     if (!stepping && start_overlap > 0.0 && dcr > start_overlap * sc.delta0) {
@@ -729,6 +738,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   // tangential dofs on the same record (kernels/contact.h)
   int events = 0; // friction events: the only source of res.e[D_ROLL..D_TWIST]
   if (const friction::Params *fp = host.friction(itype, jtype, sc)) {
+    o.fric = PairHead::FRICTION;
     // the grains' rotation matrices only where pointers rotate (rolling or sliding on)
     if (stepping && status == Status::IN_CONTACT && (fp->roll || fp->slide))
       events = evaluate_pair_friction(*fp, status, stepping, dt, g, rec, res,
@@ -736,7 +746,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
     else
       events = evaluate_pair_friction(*fp, status, stepping, dt, g, rec, res);
   }
-  o.friction = events != 0;
+  if (events) o.fric |= PairHead::EVENTS;
   o.w = jlocal ? 1.0 : 0.5; // this rank's share of the pair
   o.e = res.e;
 
@@ -782,16 +792,9 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
     }
   } else {
     o.kind = PairOutcome::CONTACT;
-    nmarks += st.mark_slot(i, si);
-    if (jlocal) { // the mirror on j: this contact's own slot there
-      const int sj = st.find(j, tagi);
-      if (sj < 0) {
-        o.kind = PairOutcome::ONE_SIDED;
-        return true;
-      }
-      std::memcpy(st.record(j, sj), rec, Record::SIZE * sizeof(double));
-      nmarks += st.mark_slot(j, sj);
-    }
+    // the authority stands for its mirror too (brought up to date when read: ContactStore)
+    nmarks += st.mark_slot(h, si, jlocal ? 2 : 1);
+    st.set_peer(h, si, jlocal ? (on_j ? i : j) : -1);
   }
 
   // forces and torques (res.f acts on a, -res.f on b)
@@ -819,9 +822,6 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::commit(Host &host, const Atoms<Tag> &at, Co
   case PairOutcome::START_OVERLAP:
     host.start_overlap_error(o.tagi, o.tagj, o.rec[0], o.rec[1], o.rec[2]);
     return false;
-  case PairOutcome::ONE_SIDED:
-    host.one_sided_error(o.tagi, o.tagj);
-    return false;
   case PairOutcome::BROKEN: {
     for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) dis[k] += w * o.e[k];
     if (o.kick) kicks.add(ev);
@@ -847,6 +847,9 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::commit(Host &host, const Atoms<Tag> &at, Co
         return false;
       }
       std::memcpy(st.record(j, sj), o.rec, Record::SIZE * sizeof(double));
+      // the authority: the lower-ID atom's copy
+      if (o.tagi < o.tagj) st.set_peer(i, si, j);
+      else st.set_peer(j, sj, i);
     }
     if (o.kick) kicks.add(ev);
     break;
@@ -854,27 +857,34 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::commit(Host &host, const Atoms<Tag> &at, Co
   default: break;
   }
 
-  double **f = at.f, **torque = at.torque;
+  // the terms that are 0 are skipped (adding 0 is exact): without friction the torques and
+  // the springs' energies, in a continuing elastic contact the break and friction losses
+  double **f = at.f;
   f[i][0] += o.f[0];
   f[i][1] += o.f[1];
   f[i][2] += o.f[2];
-  torque[i][0] += o.ti[0];
-  torque[i][1] += o.ti[1];
-  torque[i][2] += o.ti[2];
   if (o.jlocal) {
     f[j][0] -= o.f[0];
     f[j][1] -= o.f[1];
     f[j][2] -= o.f[2];
-    torque[j][0] += o.tj[0];
-    torque[j][1] += o.tj[1];
-    torque[j][2] += o.tj[2];
   }
-
-  for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) st.elastic[k] += w * o.e[k];
-  // the channels that are 0 in a continuing elastic contact are skipped (adding 0 is exact)
+  if (o.fric) {
+    double **torque = at.torque;
+    torque[i][0] += o.ti[0];
+    torque[i][1] += o.ti[1];
+    torque[i][2] += o.ti[2];
+    if (o.jlocal) {
+      torque[j][0] += o.tj[0];
+      torque[j][1] += o.tj[1];
+      torque[j][2] += o.tj[2];
+    }
+    for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) st.elastic[k] += w * o.e[k];
+  } else {
+    st.elastic[Energy::NORMAL] += w * o.e[Energy::NORMAL];
+  }
   if (o.kind == PairOutcome::CREATED) dis[Energy::D_BREAK] += w * o.e[Energy::D_BREAK];
   if (stepping) dis[Energy::D_DAMPING] += w * o.e[Energy::D_DAMPING] * dt;
-  if (o.friction)
+  if (o.fric & PairHead::EVENTS)
     for (int k = Energy::D_ROLL; k <= Energy::D_TWIST; ++k) dis[k] += w * o.e[k];
 
   out.fx = o.f[0];

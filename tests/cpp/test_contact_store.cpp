@@ -129,6 +129,85 @@ TEST(ContactStore, SweepCountsMarkedSlots)
   EXPECT_EQ(st.partner_of(0, 0), 11);
 }
 
+// One copy per step (the pair loop's authority, ContactStore's header): a contact of local
+// atoms 0 (ID 5) and 1 (ID 9), the authority on atom 0 (lower ID) with peer 1, and a contact of
+// atom 1 with a ghost (ID 30, its own authority, no peer). After the step the mirror still
+// holds the old record until something reads or moves it: pack(), pack_restart() and copy()
+// bring it up to date first, once per step.
+namespace {
+struct TwoLocal {
+  ContactStore st{4, IdCodec::BITS};
+  const int64_t tag[3] = {5, 9, 30};
+  int a = 0, m = 0; // the authority's and the mirror's slots
+  TwoLocal()
+  {
+    st.grow(3);
+    a = st.add(0, 9);
+    m = st.add(1, 5);
+    fill(st.record(0, a), 1.0);
+    fill(st.record(1, m), 1.0);
+    fill(st.record(1, st.add(1, 30)), 7.0);
+    st.set_peer(0, a, 1);
+  }
+  void step(double base) // what a step of the pair loop leaves: the authority updated only
+  {
+    st.begin_step(2);
+    fill(st.record(0, a), base);
+    st.record(0, a)[Record::U] = base;
+    st.add_marks(st.mark_slot(0, a, 2) + st.mark_slot(1, st.find(1, 30)));
+    st.sweep_unseen(2, tag);
+    st.mirrors_pending(2, tag);
+  }
+};
+} // namespace
+
+TEST(ContactStore, MirrorsBroughtUpToDateBeforeTheyAreRead)
+{
+  for (int how = 0; how < 3; ++how) {
+    TwoLocal t;
+    t.step(2.0);
+    EXPECT_TRUE(t.st.mirrors_are_pending());
+    EXPECT_EQ(t.st.record(1, t.m)[0], 1.0) << "the step wrote the mirror";
+    std::vector<double> buf(1 + t.st.maxsize_packed());
+    if (how == 0) t.st.pack(1, buf.data());
+    if (how == 1) t.st.pack_restart(1, buf.data());
+    if (how == 2) t.st.copy(1, 2);
+    EXPECT_FALSE(t.st.mirrors_are_pending());
+    for (int k = 0; k < Record::SIZE; ++k)
+      EXPECT_EQ(t.st.record(1, t.m)[k], t.st.record(0, t.a)[k]) << "field " << k << ", " << how;
+    if (how == 0) EXPECT_EQ(buf[2], 2.0); // the packed mirror: the authority's record
+    if (how == 2) EXPECT_EQ(t.st.record(2, t.m)[0], 2.0);
+    EXPECT_EQ(t.st.record(1, 1)[0], 7.0) << "a slot without peer is its own authority";
+    EXPECT_EQ(t.st.sync_mirrors(), 0); // nothing pending: no pass
+  }
+}
+
+TEST(ContactStore, SweepCountsMirrorsAndBooksCurrentCopies)
+{
+  // met: the authority stands for its mirror, nothing is swept
+  TwoLocal t;
+  t.step(2.0);
+  EXPECT_EQ(t.st.count(0), 1);
+  EXPECT_EQ(t.st.count(1), 2);
+  // not met (the pair beyond reach): both copies swept, each booking half of the authority's
+  // record of the last step (the stale mirror would give 0.5 (U_old + U))
+  t.st.begin_step(2);
+  t.st.add_marks(t.st.mark_slot(1, t.st.find(1, 30)));
+  EXPECT_EQ(t.st.sweep_unseen(2, t.tag), 0);
+  EXPECT_EQ(t.st.count(0), 0);
+  EXPECT_EQ(t.st.count(1), 1);
+  EXPECT_EQ(t.st.dissipated[Energy::D_BREAK], 2.0);
+  // an authority met whose mirror is missing: reported with both IDs
+  TwoLocal u;
+  u.st.remove(1, u.m);
+  u.st.begin_step(2);
+  u.st.add_marks(u.st.mark_slot(0, u.a, 2) + u.st.mark_slot(1, u.st.find(1, 30)));
+  int64_t ids[2] = {0, 0};
+  EXPECT_EQ(u.st.sweep_unseen(2, u.tag, ids), 1);
+  EXPECT_EQ(ids[0], 5);
+  EXPECT_EQ(ids[1], 9);
+}
+
 TEST(ContactStore, PackUnpackRoundTrip)
 {
   for (IdCodec codec : {IdCodec::BITS, IdCodec::VALUE}) {

@@ -381,6 +381,77 @@ TEST(PairThreads, TwoThreadsEqualTheSerialLoopBitForBit) { threaded_equals_seria
 
 TEST(PairThreads, FourThreadsEqualTheSerialLoopBitForBit) { threaded_equals_serial(4); }
 
+// One write per contact and step (kernels/contact_store.h: the authority on the lower-ID
+// local atom). Over 200 steps of the scene (contacts forming, breaking and sliding, lists
+// rebuilt every 10 steps), with the mirrors brought up to date before each step: the step
+// leaves every continuing contact's mirror as it was while its authority changes, and after
+// sync_mirrors() both copies of every contact of two local atoms are the same bytes. A run that
+// never syncs follows the same trajectory bit for bit, and the same store once synced.
+TEST(PairThreads, OneCopyOfEachContactWrittenPerStep)
+{
+  Cluster c, never;
+  for (Cluster *k : {&c, &never}) {
+    k->build_list(1u);
+    k->compute(1, false);
+  }
+  std::vector<int> index(c.n + 1);
+  for (int i = 0; i < c.n; ++i) index[c.tag[i]] = i;
+  struct Copy {
+    int i;
+    int64_t partner;
+    std::vector<double> bytes;
+  };
+  long kept = 0, changed = 0, pairs = 0;
+  for (int s = 1; s <= 200; ++s) {
+    EXPECT_EQ(c.store.sync_mirrors(), 0) << "step " << s;
+    std::vector<Copy> mirrors, authorities;
+    for (int i = 0; i < c.nlocal; ++i)
+      for (int k = 0; k < c.store.count(i); ++k) {
+        const int64_t p = c.store.partner_of(i, k);
+        if (index[p] >= c.nlocal) continue; // a ghost partner: this atom's own copy
+        const double *r = c.store.record(i, k);
+        (p < c.tag[i] ? mirrors : authorities).push_back({i, p, {r, r + Record::SIZE}});
+      }
+    c.step(1, s);
+    never.step(1, s);
+    for (auto *v : {&c.fs, &c.xs, &c.vs, &c.ws, &c.ts}) {
+      const auto &w = v == &c.fs ? never.fs : v == &c.xs ? never.xs : v == &c.vs ? never.vs
+                      : v == &c.ws ? never.ws : never.ts;
+      ASSERT_EQ(std::memcmp(v->data(), w.data(), v->size() * sizeof(double)), 0) << "step " << s;
+    }
+    for (const auto &m : mirrors) {
+      const int k = c.store.find(m.i, m.partner);
+      if (k < 0) continue; // broken this step
+      ASSERT_EQ(std::memcmp(c.store.record(m.i, k), m.bytes.data(), sizeof(double) * Record::SIZE), 0)
+          << "step " << s << ": a mirror was written";
+      ++kept;
+    }
+    for (const auto &a : authorities) {
+      const int k = c.store.find(a.i, a.partner);
+      if (k >= 0 && std::memcmp(c.store.record(a.i, k), a.bytes.data(),
+                                sizeof(double) * Record::SIZE) != 0)
+        ++changed;
+    }
+    EXPECT_EQ(c.store.sync_mirrors(), 0);
+    for (int i = 0; i < c.nlocal; ++i)
+      for (int k = 0; k < c.store.count(i); ++k) {
+        const int j = index[c.store.partner_of(i, k)];
+        if (j >= c.nlocal) continue;
+        const int kj = c.store.find(j, c.tag[i]);
+        ASSERT_GE(kj, 0) << "step " << s << ": one-sided";
+        ASSERT_EQ(std::memcmp(c.store.record(i, k), c.store.record(j, kj),
+                              sizeof(double) * Record::SIZE), 0)
+            << "step " << s << ": the two copies differ after sync_mirrors()";
+        ++pairs;
+      }
+  }
+  EXPECT_GT(kept, 10000) << "continuing contacts of two local atoms";
+  EXPECT_GT(changed, kept / 2) << "authorities updated by their steps";
+  EXPECT_GT(pairs, 2 * 10000);
+  EXPECT_EQ(never.store.sync_mirrors(), 0);
+  EXPECT_TRUE(same_state(c, never));
+}
+
 // More threads than atoms of the list, and one thread: run() falls back to what it can use.
 TEST(PairThreads, MoreThreadsThanAtomsAndOneThread)
 {
