@@ -90,19 +90,36 @@ struct Grains {
 enum class Status { APART, CREATED, IN_CONTACT, BROKEN };
 
 struct Result {
-  Status status = Status::APART;
-  double f[3] = {0, 0, 0};   // force on i; j gets -f
-  double ti[3] = {0, 0, 0};  // torque on i
-  double tj[3] = {0, 0, 0};  // torque on j
-  double dvi[3] = {0, 0, 0}; // wall contacts: velocity change of i at creation or break
-  double nc[3] = {0, 0, 0};  // unit normal (x_i - x_j)/d, pairs
-  double d = 0;              // centre distance d = |x_i - x_j|, pairs (with nc: reused by
-                             // evaluate_pair_friction() and, at a break, by the pair loop)
+  Status status;
+  double f[3];   // force on i; j gets -f
+  double ti[3];  // torque on i
+  double tj[3];  // torque on j
+  double dvi[3]; // wall contacts: velocity change of i at creation or break
+  double nc[3];  // unit normal (x_i - x_j)/d, pairs
+  double d;      // centre distance d = |x_i - x_j|, pairs (with nc: reused by
+                 // evaluate_pair_friction() and, at a break, by the pair loop)
   // pairs: normal relative velocity (< 0) of a contact created while approaching, whose
   // creation impulse the host resolves after its loop (kernels/pair_loop.h, ContactKicks)
-  double approach = 0;
-  double fn = 0;       // scalar normal force (JKR + damping), > 0 repulsive
-  double e[Energy::COUNT] = {0}; // elastic energies now; dissipated energies of this step
+  double approach;
+  double fn;              // scalar normal force (JKR + damping), > 0 repulsive
+  double e[Energy::COUNT]; // elastic energies now; dissipated energies of this step
+
+  Result() { clear(); } // everything zero
+  // The pair loop's: only what evaluate_normal() may leave unwritten and the loop reads is
+  // zero (status, approach, the energies); f, nc, d and fn are written by every evaluation
+  // that returns a contact, ti and tj are zeroed by the loop where friction adds to them.
+  struct ForPairLoop {};
+  explicit Result(ForPairLoop) : status(Status::APART), approach(0.0)
+  {
+    for (double &x : e) x = 0.0;
+  }
+  void clear()
+  {
+    status = Status::APART;
+    for (int k = 0; k < 3; ++k) f[k] = ti[k] = tj[k] = dvi[k] = nc[k] = 0.0;
+    d = approach = fn = 0.0;
+    for (double &x : e) x = 0.0;
+  }
 };
 
 inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -191,9 +208,28 @@ inline double break_impulse(double mu, double vn, double u_prev, double f_prev,
 // the initial state (read_data, create_atoms, displace_atoms), not an event of the dynamics, so
 // it books no snap-in or asperity energy and gets no kick; its U is elastic energy from the
 // start. (Contacts restored by read_restart already exist.)
+// The damping coefficient jkr::damping_coefficient(s, m_i m_j/(m_i + m_j), scale) of the last
+// pair a loop evaluated, reused while the next pair has the same masses, scales and scale (like
+// grains: nearly every pair; the same value, without its two divisions and square root).
+struct DampingMemo {
+  double kn = -1.0, mi = -1.0, mj = -1.0, scale = -1.0, c = 0.0;
+  DUSTAGG_ALWAYS_INLINE double get(const jkr::Scales &s, double m_i, double m_j, double sc)
+  {
+    if (m_i != mi || m_j != mj || s.kn != kn || sc != scale) {
+      kn = s.kn;
+      mi = m_i;
+      mj = m_j;
+      scale = sc;
+      c = jkr::damping_coefficient(s, m_i * m_j / (m_i + m_j), sc);
+    }
+    return c;
+  }
+};
+
+// `memo`: a loop's DampingMemo (or none: computed for this pair).
 DUSTAGG_ALWAYS_INLINE Status evaluate_normal(const jkr::Material &mat, const jkr::Scales &s,
                               const NormalOptions &opt, const Grains &g, bool exists, double *rec,
-                              Result &res, bool initial = false)
+                              Result &res, bool initial = false, DampingMemo *memo = nullptr)
 {
   const double rsq = dot3(g.dx, g.dx);
   const double rsum = g.ri + g.rj;
@@ -210,7 +246,6 @@ DUSTAGG_ALWAYS_INLINE Status evaluate_normal(const jkr::Material &mat, const jkr
   }
   const double dv[3] = {g.vi[0] - g.vj[0], g.vi[1] - g.vj[1], g.vi[2] - g.vj[2]};
   const double vn = dot3(dv, nc); // > 0: separating
-  const double mu = g.mi * g.mj / (g.mi + g.mj);
   const double r = jkr::reduced_root(s, delta); // sqrt(a/a0), kernels/jkr.h RootTable
   const double a = s.a0 * r * r;
   const double u = jkr::energy_s(s, r);
@@ -235,7 +270,15 @@ DUSTAGG_ALWAYS_INLINE Status evaluate_normal(const jkr::Material &mat, const jkr
     res.status = Status::IN_CONTACT;
   }
   const double fjkr = jkr::force_s(s, r);
-  const double c = opt.damping_scale > 0.0 ? jkr::damping_coefficient(s, mu, opt.damping_scale) : 0.0;
+  double c = 0.0;
+  if (opt.damping_scale > 0.0) {
+    if (memo) {
+      c = memo->get(s, g.mi, g.mj, opt.damping_scale);
+    } else {
+      const double mu = g.mi * g.mj / (g.mi + g.mj);
+      c = jkr::damping_coefficient(s, mu, opt.damping_scale);
+    }
+  }
   const double fdamp = -c * vn;
   res.fn = fjkr + fdamp;
   for (int k = 0; k < 3; ++k) res.f[k] = res.fn * nc[k];

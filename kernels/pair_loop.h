@@ -352,9 +352,10 @@ class PairLoop {
   double max_a_over_R = 0.0, max_create_over_deltac = 0.0;
   ContactKicks kicks;
 
-  // this step's rotation matrix of each grain's contact pointers (friction::rotation_matrix),
-  // built when a grain's first contact needs it: stamp[i] == step marks it current (one cache
-  // per thread: the matrices are a function of omega and dt alone, every copy the same)
+  // A thread's caches (one per thread; what they hold is a function of the inputs alone, every
+  // copy the same): this step's rotation matrix of each grain's contact pointers
+  // (friction::rotation_matrix), built when a grain's first contact needs it (stamp[i] == step
+  // marks it current), and the last pair's damping coefficient
   class RotCache {
    public:
     void size(int nmax)
@@ -366,7 +367,9 @@ class PairLoop {
     }
     int allocated() const { return (int) stamp.size(); }
     void reset() { std::fill(stamp.begin(), stamp.end(), 0u); }
-    template <class Tag> const double *get(const Atoms<Tag> &at, int i, double dt, unsigned step)
+    DampingMemo damping; // the thread's last damping coefficient (kernels/contact.h)
+    template <class Tag>
+    DUSTAGG_ALWAYS_INLINE const double *get(const Atoms<Tag> &at, int i, double dt, unsigned step)
     {
       double *m = &rot[9 * (size_t) i];
       if (stamp[i] != step) {
@@ -427,7 +430,7 @@ class PairLoop {
   template <class Host, class Tag>
   DUSTAGG_ALWAYS_INLINE bool pair(Host &host, const Atoms<Tag> &at, ContactStore &st, int i, int j, PairTally &out)
   {
-    Result res;
+    Result res(Result::ForPairLoop{});
     double scratch[Record::SIZE];
     PairView o;
     ContactKicks::Event ev;
@@ -530,7 +533,7 @@ class PairLoop {
         const int i = list.ilist[ii];
         const int *jlist = list.firstneigh[i];
         for (int jj = 0, jnum = list.numneigh[i]; jj < jnum; ++jj) {
-          Result res;
+          Result res(Result::ForPairLoop{});
           double scratch[Record::SIZE];
           PairView v{}; // (GCC 12 cannot see that store() reads only what evaluate() set)
           ContactKicks::Event ev;
@@ -642,16 +645,14 @@ class PairLoop {
     void add(const PairView &o, bool stepping, double dt)
     {
       double *fi = f + 3 * (size_t) o.i, *ti = t + 3 * (size_t) o.i;
-      for (int k = 0; k < 3; ++k) {
-        fi[k] += o.f[k];
-        ti[k] += o.ti[k];
-      }
+      for (int k = 0; k < 3; ++k) fi[k] += o.f[k];
+      if (o.fric)
+        for (int k = 0; k < 3; ++k) ti[k] += o.ti[k];
       if (o.jlocal) {
         double *fj = f + 3 * (size_t) o.j, *tj = t + 3 * (size_t) o.j;
-        for (int k = 0; k < 3; ++k) {
-          fj[k] -= o.f[k];
-          tj[k] += o.tj[k];
-        }
+        for (int k = 0; k < 3; ++k) fj[k] -= o.f[k];
+        if (o.fric)
+          for (int k = 0; k < 3; ++k) tj[k] += o.tj[k];
       }
       for (int k = 0; k < Energy::FIRST_DISSIPATED; ++k) e[k] += o.w * o.e[k];
       if (stepping) e[Energy::D_DAMPING] += o.w * o.e[Energy::D_DAMPING] * dt;
@@ -713,7 +714,8 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   jkr::Scales own_s; // polydisperse: this pair's scales; like grains use the type pair's
   if (!mono) own_s = jkr::scales(mm.jkr, g.ri * g.rj / (g.ri + g.rj));
   const jkr::Scales &sc = mono ? scale_max[itype][jtype] : own_s;
-  const Status status = evaluate_normal(mm.jkr, sc, opt, g, si >= 0, rec, res, !stepping);
+  const Status status = evaluate_normal(mm.jkr, sc, opt, g, si >= 0, rec, res, !stepping,
+                                        &rc.damping);
   if (status == Status::APART) return false;
   o.i = i;
   o.j = j;
@@ -739,6 +741,7 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
   int events = 0; // friction events: the only source of res.e[D_ROLL..D_TWIST]
   if (const friction::Params *fp = host.friction(itype, jtype, sc)) {
     o.fric = PairHead::FRICTION;
+    for (int k = 0; k < 3; ++k) res.ti[k] = res.tj[k] = 0.0; // friction adds its torques
     // the grains' rotation matrices only where pointers rotate (rolling or sliding on)
     if (stepping && status == Status::IN_CONTACT && (fp->roll || fp->slide))
       events = evaluate_pair_friction(*fp, status, stepping, dt, g, rec, res,
