@@ -19,6 +19,7 @@ on one of the cores slows the parallel runs more than the serial one).
 
     .venv/bin/python benchmarks/bench_parallel.py [--repeats 3] [--steps 1000] [--data FILE]
         [--kinds serial threads2 ranks2] [--plugin-dirs OLD NEW]   # A/B of two plugin builds
+        [--friction off]   # the normal contact alone (fix rolling/dt left out)
 
 OMP_WAIT_POLICY is passive by default (--wait-policy active to change it): with spinning
 threads a loaded 2-core machine loses whole time slices at every barrier.
@@ -59,7 +60,7 @@ def breakdown(text):
     return out
 
 
-def run(kind, data, steps, tmp, wait_policy, plugin_dir=None):
+def run(kind, data, steps, tmp, wait_policy, plugin_dir=None, friction="on"):
     """One run (with the plugin of ``plugin_dir``: DUSTAGG_PLUGIN_DIR, which lmp's entry
     point follows); returns (atoms, loop seconds, the log's 'CPU use' line, the breakdown)."""
     log = tmp / f"{kind}.log"
@@ -67,7 +68,7 @@ def run(kind, data, steps, tmp, wait_policy, plugin_dir=None):
            "-screen", "none", "-var", "data", str(data), "-var", "nsteps", str(steps),
            "-var", "every", str(steps), "-var", "final", str(tmp / "final.dump"),
            "-var", "restart_out", str(tmp / "final.restart"),
-           "-var", "energies", str(tmp / f"{kind}.energies")]
+           "-var", "energies", str(tmp / f"{kind}.energies"), "-var", "friction", friction]
     lib = str(VENV.parent / "lib")  # the venv's MPICH (as scripts/test.sh sets it)
     ld = os.environ.get("LD_LIBRARY_PATH")
     env = dict(os.environ, OMP_NUM_THREADS="1", OMP_WAIT_POLICY=wait_policy,
@@ -101,6 +102,9 @@ def main():
     ap.add_argument("--wait-policy", default="passive", choices=["passive", "active"])
     ap.add_argument("--kinds", nargs="+", default=["serial", "threads2", "ranks2"],
                     choices=["serial", "threads2", "ranks2"], help="variants (serial first)")
+    ap.add_argument("--friction", default="on", choices=["on", "off"],
+                    help="the deck's friction variable: fix rolling/dt with all dofs, or the "
+                         "normal contact alone (default on)")
     ap.add_argument("--plugin-dirs", nargs="+", type=Path, default=None,
                     help="folders holding dustaggplugin.so builds to compare (A/B), every "
                          "variant run with each in turn (default: the installed plugin)")
@@ -122,6 +126,7 @@ def main():
             data = tmp / "two_bpca5000.data"
             collision_data(data, n=5000)
         print(f"bench_parallel: {data.name}, {args.steps} steps per run, {args.repeats} repeats, "
+              f"friction {args.friction}, "
               f"OMP_WAIT_POLICY={args.wait_policy}, {os.cpu_count()} cores"
               + "".join(f"; {label[d]} = {d}" for d in dirs if d is not None))
         print(f"  {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}")
@@ -131,7 +136,8 @@ def main():
         for r in range(args.repeats):
             for v in variants:
                 before = loadavg()
-                n, s, cpu, bd = run(v[1], data, args.steps, tmp, args.wait_policy, v[0])
+                n, s, cpu, bd = run(v[1], data, args.steps, tmp, args.wait_policy, v[0],
+                                    args.friction)
                 atoms = n
                 secs[v].append(s)
                 parts[v].append(bd)
@@ -157,6 +163,18 @@ def main():
           "same plugin; eff. range: worst and best pairing of the repeats; eff. pairs: median "
           "over the repeats of each repeat's own ratio")
     print(f"load average at the end: {loadavg()}")
+    if len(dirs) > 1:  # A/B: each build against the first, repeat by repeat (adjacent runs)
+        print(f"\nA/B against {names[variants[0]]}: speed-up = its time / this build's time")
+        print(f"{'variant':14s} {'loop median':>12s} {'range':>14s} {'Pair median':>12s} {'range':>14s}")
+        for d, kind in variants:
+            if d == dirs[0]:
+                continue
+            ref = (dirs[0], kind)
+            loop = [a / b for a, b in zip(secs[ref], secs[(d, kind)])]
+            pair = [a["Pair"] / b["Pair"] for a, b in zip(parts[ref], parts[(d, kind)])]
+            print(f"{names[(d, kind)]:14s} {statistics.median(loop):12.3f} "
+                  f"{min(loop):6.3f}..{max(loop):6.3f} {statistics.median(pair):12.3f} "
+                  f"{min(pair):6.3f}..{max(pair):6.3f}")
     # where the time goes: LAMMPS' timing sections (avg over ranks), medians over the repeats
     sections = list(parts[variants[0]][0])
     print("\nLAMMPS timing sections [s], median over the repeats; speed-up = serial / variant")

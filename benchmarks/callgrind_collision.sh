@@ -15,6 +15,8 @@
 # the instructions of PairJKRDT::compute (or PairGranular::compute), inclusive.
 # NOVG=1: run without valgrind (e.g. to compare final states of two builds). FOPT: extra fix
 # rolling/dt keywords (bench_friction.py's variants: FOPT="roll off twist off" is +slide).
+# VGOPT: extra valgrind options, e.g. VGOPT=--branch-sim=yes (mispredicted branches, per line
+# with callgrind_annotate --show=Ir,Bcm).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PLUG=$(cd "$1" && pwd); OUT=$2; WHAT=${3:-ours}; STEPS=${4:-300}
@@ -45,7 +47,7 @@ cd "$OUT"
 if [ "${NOVG:-0}" = 1 ]; then
   "$LMPDIR/lmp" -log "$OUT/log.lammps" -screen none "${ARGS[@]}"
 else
-  valgrind --tool=callgrind --callgrind-out-file="$OUT/cg.out" "$LMPDIR/lmp" -log "$OUT/log.lammps" \
+  valgrind --tool=callgrind ${VGOPT:-} --callgrind-out-file="$OUT/cg.out" "$LMPDIR/lmp" -log "$OUT/log.lammps" \
     -screen none "${ARGS[@]}" > "$OUT/valgrind.txt" 2>&1
   callgrind_annotate --inclusive=yes "$OUT/cg.out" | grep -m1 "$FN"
 fi

@@ -15,7 +15,9 @@ namespace dustagg {
 // The per-contact record: one flat block of doubles per contact, kept by the host's contact
 // store across neighbor rebuilds, migration and restarts. Grain-grain records are written in
 // the canonical orientation of the pair (i = lower atom ID, j = higher): the same bytes sit
-// on both atoms, so a contact seen from the other atom swaps roles, never negates pointers.
+// on both atoms (kernels/contact_store.h: one of them updated in a step, the other brought up
+// to date before it is read), so a contact seen from the other atom swaps roles, never
+// negates pointers.
 struct Record {
   enum : int {
     NI = 0,    // contact pointer of i (3), unit vector in the lab frame, rotated with omega_i

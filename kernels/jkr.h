@@ -36,6 +36,7 @@ struct Scales {
   double Fc;     // pull-off force 3 pi gamma R
   double kn;     // normal stiffness at equilibrium (6/5)(9 pi gamma R^2 E*^2)^(1/3)
   double U0;     // energy unit 4 6^(1/3) Fc deltac of U(a)
+  double per_delta; // R/a0^2: delta in units of a0^2/R (reduced_root()'s argument), by a product
 };
 
 // contact-model.md section 1
@@ -50,6 +51,7 @@ inline Scales scales(const Material &m, double R)
   s.Fc = 3.0 * PI * m.gamma * R;
   s.kn = 1.2 * std::cbrt(q * m.Estar * m.Estar);
   s.U0 = 4.0 * CBRT6 * s.Fc * s.deltac;
+  s.per_delta = R / (s.a0 * s.a0);
   return s;
 }
 
@@ -165,9 +167,11 @@ inline double root_of_u(double u)
 // The same root without root finding: s as a function of u = sqrt(d - D_BREAK), which is
 // smooth (analytic) down to the break point u = 0, tabulated as cubic Hermite polynomials on
 // N uniform intervals of u in [0, U_MAX] (d up to 15.7, delta up to 47 delta0: any contact of
-// the model's validity range); beyond, the closed form. The maximum error of s is stated and
-// tested in tests/cpp/test_jkr.cpp (RootTable...: 2.1e-13 in s, 7.7e-12 Fc in F; the closed form
-// it replaces lost up to 1.5e-9 in s near the break point).
+// the model's validity range); beyond, the closed form. Compressed contacts (d in [0, 4)) take a
+// second table in d itself, which needs no square root (the latency of one on every contact's
+// force). The maximum error of s is stated and tested in tests/cpp/test_jkr.cpp
+// (RootTable...: 2.3e-13 in s, 5.4e-13 Fc in F over -deltac..40 delta0; the closed form it
+// replaces lost up to 1.5e-9 in s near the break point).
 class RootTable {
  public:
   static constexpr int N = 2048;
@@ -180,6 +184,15 @@ class RootTable {
   // s(d) for d >= D_BREAK (d below it gives the break point)
   double s(double d) const
   {
+    if (d >= 0.0) { // compression (nearly every contact): the table in d, no square root
+      const double q = d * INV_HD;
+      if (q < (double) ND) {
+        const int k = (int) q;
+        const double t = q - k;
+        const double *c = &dcoef[4 * k];
+        return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+      }
+    }
     const double w = d - D_BREAK;
     const double u = w > 0.0 ? std::sqrt(w) : 0.0;
     const double q = u * INV_H;
@@ -192,9 +205,35 @@ class RootTable {
 
  private:
   static constexpr double H = U_MAX / N, INV_H = N / U_MAX;
+  // the second table, in d itself on [0, ND HD) = [0, 4) (delta from 0 to 12 delta0): s is
+  // smooth there (the break point's square root lies at d = D_BREAK < 0), so the square root
+  // of u is not needed; the step 1/1024 keeps the error below that of the table in u (the
+  // error of cubic Hermite interpolation ~ h^4 max|s''''|/384 is largest at d = 0, nearest to
+  // the break point: 1.4e-13 in s)
+  static constexpr int ND = 4096;
+  static constexpr double HD = 1.0 / 1024.0, INV_HD = 1024.0;
   double coef[4 * N];
+  double dcoef[4 * ND];
   RootTable()
   {
+    // nodes: the root (root_of_u) and ds/dd = 1/g'(s), g' = 4 s^3 - 2/3 (> 2 for d >= 0)
+    auto node = [](double d, double &sr, double &p) {
+      sr = root_of_u(std::sqrt(d - D_BREAK));
+      p = 1.0 / (4.0 * sr * sr * sr - 2.0 / 3.0);
+    };
+    double sd0, pd0;
+    node(0.0, sd0, pd0);
+    for (int k = 0; k < ND; ++k) {
+      double sd1, pd1;
+      node((k + 1) * HD, sd1, pd1);
+      double *c = &dcoef[4 * k];
+      c[0] = sd0;
+      c[1] = HD * pd0;
+      c[2] = 3.0 * (sd1 - sd0) - HD * (2.0 * pd0 + pd1);
+      c[3] = 2.0 * (sd0 - sd1) + HD * (pd0 + pd1);
+      sd0 = sd1;
+      pd0 = pd1;
+    }
     // nodes: the closed-form root and ds/du = 2u/g'(s) (limit at u = 0: 1/(sqrt(6) S_BREAK))
     double s0 = S_BREAK, p0 = 1.0 / (std::sqrt(6.0) * S_BREAK);
     for (int k = 0; k < N; ++k) {
@@ -215,7 +254,7 @@ class RootTable {
 // s = sqrt(a/a0) at overlap delta >= -deltac (the table)
 inline double reduced_root(const Scales &s, double delta)
 {
-  return RootTable::get().s(delta * s.R / (s.a0 * s.a0));
+  return RootTable::get().s(delta * s.per_delta);
 }
 
 inline double contact_radius(const Scales &s, double delta)

@@ -392,9 +392,15 @@ class PairLoop {
     int mask;
   };
 
-  // before the loop: `stepping` false in a host's setup (no time passes)
-  void begin(ContactStore &st, int nlocal, int nmax, bool stepping_, double dt_)
+  // before the loop: `stepping` false in a host's setup (no time passes); `rebuilt`: the
+  // neighbour list is new (LAMMPS' neighbor->ago == 0). A rebuilt list may see a contact
+  // another way (its partner now a ghost image, or again local): which copy is the authority
+  // changes, so the mirrors are brought up to date first (with the local indices of the last
+  // step, which only change through the store's copy() and pack(), which sync themselves).
+  void begin(ContactStore &st, int nlocal, int nmax, bool stepping_, double dt_,
+             bool rebuilt = true)
   {
+    if (rebuilt) st.sync_mirrors();
     stepping = stepping_;
     dt = dt_;
     for (int k = 0; k < Energy::COUNT; ++k) st.elastic[k] = 0.0;

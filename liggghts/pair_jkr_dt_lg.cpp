@@ -425,7 +425,7 @@ void PairJKRDTLG::compute(int eflag, int vflag)
   loop.mix = mix;
   loop.scale_max = scale_max;
   loop.maxrad = maxrad;
-  loop.begin(st, nlocal, atom->nmax, stepping, update->dt);
+  loop.begin(st, nlocal, atom->nmax, stepping, update->dt, neighbor->ago == 0);
 
   const int inum = list->inum;
   int *ilist = list->ilist, *numneigh = list->numneigh, **firstneigh = list->firstneigh;

@@ -3,7 +3,9 @@
 
    One record per contact, kept on both atoms of the contact in the canonical orientation of
    the pair (kernels/contact.h: Record), so it travels with either atom between MPI ranks and
-   into restart files, and survives any neighbor-list rebuild. The pair style uses a newton-off
+   into restart files, and survives any neighbor-list rebuild (a step updates the copy of the
+   lower-ID atom, the other is brought up to date before it is read or moved:
+   kernels/contact_store.h). The pair style uses a newton-off
    half list: a contact whose atoms sit on two ranks is evaluated on both, each rank updating
    the copy of its own atom, so no reverse communication of history is ever needed and the
    result does not depend on newton_pair. Also keeps the cumulative dissipated energy per

@@ -289,7 +289,7 @@ void PairJKRDT::compute(int eflag, int vflag)
   loop.mix = mix;
   loop.scale_max = scale_max;
   loop.maxrad = maxrad;
-  loop.begin(st, nlocal, atom->nmax, stepping, update->dt);
+  loop.begin(st, nlocal, atom->nmax, stepping, update->dt, neighbor->ago == 0);
 
   const dustagg::PairLoop::HalfList hl = {list->inum, list->ilist, list->numneigh,
                                            list->firstneigh, NEIGHMASK};

@@ -452,6 +452,75 @@ TEST(PairThreads, OneCopyOfEachContactWrittenPerStep)
   EXPECT_TRUE(same_state(c, never));
 }
 
+// A rebuilt list may see a contact another way: two local grains in contact (IDs 1, 2), then
+// each seen through the other's ghost image (a periodic box: atoms 2 and 3 are images of 0 and
+// 1, with their positions and velocities). While the pair is local only the lower-ID copy is
+// updated; once the list pairs each grain with the other's image, both copies are evaluated as
+// their own, so begin() with `rebuilt` must bring the mirror up to date first: the two copies
+// are then the same bytes after every step (they see the same inputs). Without it the mirror's
+// stale pointers would carry on.
+TEST(PairThreads, ContactSeenThroughAnImageAfterARebuild)
+{
+  for (bool sync : {true, false}) {
+    const MixedMaterial mm = mix(test::SILICA, test::SILICA);
+    test::TypeTables tables(mm, R0);
+    const jkr::Scales s = tables.sctab[1][1];
+    PairLoop loop;
+    tables.attach(loop);
+    friction::Options fo;
+    fo.xi_crit = XI_CRIT_SI;
+    const friction::Params fp = friction::make_params(mm, s, fo);
+    FrictionHost host;
+    host.p = &fp;
+    const double d0 = 2.0 * R0 - s.delta0;
+    double xs[4][3] = {{0, 0, 0}, {d0, 0, 0}, {0, 0, 0}, {d0, 0, 0}};
+    double vs[4][3] = {{0, 0.01, 0}, {0, -0.01, 0}, {}, {}};
+    double ws[4][3] = {{0, 0, 3e5}, {0, 0, -1e5}, {}, {}};
+    double fs[4][3] = {}, ts[4][3] = {};
+    double *x[4], *v[4], *w[4], *f[4], *t[4];
+    for (int k = 0; k < 4; ++k) {
+      x[k] = xs[k];
+      v[k] = vs[k];
+      w[k] = ws[k];
+      f[k] = fs[k];
+      t[k] = ts[k];
+    }
+    const double radius[4] = {R0, R0, R0, R0}, m = RHO * 4.0 / 3.0 * jkr::PI * R0 * R0 * R0;
+    const double rmass[4] = {m, m, m, m};
+    const int type[4] = {1, 1, 1, 1};
+    const int64_t tag[4] = {1, 2, 1, 2};
+    const Atoms<int64_t> at = {x, v, f, w, t, radius, rmass, type, tag, 2};
+    ContactStore st(4, IdCodec::BITS);
+    st.grow(4);
+    const double dt = 1e-10;
+    PairTally tally;
+    for (int step = 0; step <= 20; ++step) {
+      for (int k = 0; k < 2; ++k) // the images follow their grains
+        for (int c = 0; c < 3; ++c) {
+          xs[k + 2][c] = xs[k][c];
+          vs[k + 2][c] = vs[k][c];
+          ws[k + 2][c] = ws[k][c];
+        }
+      const bool images = step > 10; // the list rebuilt at step 11: each grain with an image
+      loop.begin(st, 2, 4, step > 0, dt, step == 0 || (step == 11 && sync));
+      if (images) {
+        loop.pair(host, at, st, 0, 3, tally);
+        loop.pair(host, at, st, 1, 2, tally);
+      } else {
+        loop.pair(host, at, st, 1, 0, tally); // the higher ID first: the copy on 0 is updated
+      }
+      loop.end(host, at, st);
+      ASSERT_EQ(st.count(0), 1);
+      ASSERT_EQ(st.count(1), 1);
+      const bool same = std::memcmp(st.record(0, 0), st.record(1, 0), sizeof(double) * Record::SIZE) == 0;
+      if (images && sync) EXPECT_TRUE(same) << "step " << step;
+      if (step == 20 && !sync) EXPECT_FALSE(same) << "the stale mirror went unnoticed";
+      for (int k = 0; k < 2; ++k) // move the grains (no forces needed for the test)
+        for (int c = 0; c < 3; ++c) xs[k][c] += dt * vs[k][c];
+    }
+  }
+}
+
 // More threads than atoms of the list, and one thread: run() falls back to what it can use.
 TEST(PairThreads, MoreThreadsThanAtomsAndOneThread)
 {
