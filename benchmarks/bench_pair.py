@@ -57,7 +57,7 @@ def timed_run(deck, variables, steps):
         lmp.file(str(deck))
         t = time.perf_counter()
         lmp.command(f"run {steps}")
-        return time.perf_counter() - t
+        return time.perf_counter() - t, lmp.extract_global("dt")
     finally:
         lmp.close()
 
@@ -66,17 +66,28 @@ def speed_table(repeats, steps):
     with tempfile.TemporaryDirectory() as tmp:
         data = Path(tmp) / "two_bpca.data"
         n = collision_data(data)
-        ours, base = [], []
+        ours, base, dts = [], [], set()
         for _ in range(repeats):
-            ours.append(timed_run(deck_path("aggregate_collision.in"),
-                                  {"data": data, "final": Path(tmp) / "f.dump",
-                                   "restart_out": Path(tmp) / "f.restart"}, steps))
-            base.append(timed_run(HERE / "granular_baseline.in", {"data": data}, steps))
+            # the normal contact alone (the deck's friction off), both at dt = T/50 (ndt 50)
+            t, dt = timed_run(deck_path("aggregate_collision.in"),
+                              {"data": data, "final": Path(tmp) / "f.dump", "friction": "off",
+                               "ndt": 50, "restart_out": Path(tmp) / "f.restart"}, steps)
+            ours.append(t)
+            dts.add(dt)
+            t, dt = timed_run(HERE / "granular_baseline.in", {"data": data, "ndt": 50}, steps)
+            base.append(t)
+            dts.add(dt)
+    if len(dts) != 1:
+        raise SystemExit(f"bench_pair: the two styles ran at different timesteps {sorted(dts)}")
     mo, mb = statistics.median(ours), statistics.median(base)
-    print(f"\nspeed: {n} atoms, {steps} steps after contact, median of {repeats}")
+    spread = lambda x: (max(x) - min(x)) / statistics.median(x)  # noqa: E731
+    print(f"\nspeed: {n} atoms, {steps} steps after contact, median of {repeats}, "
+          f"dt = {dts.pop():.6g} s (T/50) for both")
     print(f"  jkr/dt (normal, asperity, damping) : {n * steps / mo:12.4g} atom-steps/s ({mo:.3f} s)")
     print(f"  granular jkr + mass_velocity       : {n * steps / mb:12.4g} atom-steps/s ({mb:.3f} s)")
     print(f"  ratio jkr/dt / granular            : {mb / mo:.2f}")
+    print(f"  spread (max-min)/median of the repeats: jkr/dt {spread(ours):.0%}, "
+          f"granular {spread(base):.0%}")
 
 
 def main():
