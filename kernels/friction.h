@@ -31,14 +31,6 @@
 #include <cmath>
 #include <string>
 
-// The hot path inlined into the host's loop, the rare inelastic path kept out of it.
-#if defined(__GNUC__) || defined(__clang__)
-#define DUSTAGG_ALWAYS_INLINE inline __attribute__((always_inline))
-#define DUSTAGG_NOINLINE __attribute__((noinline))
-#else
-#define DUSTAGG_ALWAYS_INLINE inline
-#define DUSTAGG_NOINLINE
-#endif
 
 namespace dustagg {
 namespace friction {

@@ -11,6 +11,15 @@
 
 #include <cmath>
 
+// The hot path inlined into the host's loop, the rare paths kept out of it (all kernels).
+#if defined(__GNUC__) || defined(__clang__)
+#define DUSTAGG_ALWAYS_INLINE inline __attribute__((always_inline))
+#define DUSTAGG_NOINLINE __attribute__((noinline))
+#else
+#define DUSTAGG_ALWAYS_INLINE inline
+#define DUSTAGG_NOINLINE
+#endif
+
 namespace dustagg {
 namespace jkr {
 
@@ -214,40 +223,38 @@ class RootTable {
   static constexpr double HD = 1.0 / 1024.0, INV_HD = 1024.0;
   double coef[4 * N];
   double dcoef[4 * ND];
-  RootTable()
+
+  // cubic Hermite pieces on n intervals of width h from the nodes' values and slopes,
+  // node(k, value, slope) for k = 0 .. n
+  template <class Node> static void hermite(double *table, int n, double h, Node node)
   {
-    // nodes: the root (root_of_u) and ds/dd = 1/g'(s), g' = 4 s^3 - 2/3 (> 2 for d >= 0)
-    auto node = [](double d, double &sr, double &p) {
-      sr = root_of_u(std::sqrt(d - D_BREAK));
-      p = 1.0 / (4.0 * sr * sr * sr - 2.0 / 3.0);
-    };
-    double sd0, pd0;
-    node(0.0, sd0, pd0);
-    for (int k = 0; k < ND; ++k) {
-      double sd1, pd1;
-      node((k + 1) * HD, sd1, pd1);
-      double *c = &dcoef[4 * k];
-      c[0] = sd0;
-      c[1] = HD * pd0;
-      c[2] = 3.0 * (sd1 - sd0) - HD * (2.0 * pd0 + pd1);
-      c[3] = 2.0 * (sd0 - sd1) + HD * (pd0 + pd1);
-      sd0 = sd1;
-      pd0 = pd1;
-    }
-    // nodes: the closed-form root and ds/du = 2u/g'(s) (limit at u = 0: 1/(sqrt(6) S_BREAK))
-    double s0 = S_BREAK, p0 = 1.0 / (std::sqrt(6.0) * S_BREAK);
-    for (int k = 0; k < N; ++k) {
-      const double u1 = (k + 1) * H;
-      const double s1 = root_of_u(u1);
-      const double p1 = 2.0 * u1 / (4.0 * s1 * s1 * s1 - 2.0 / 3.0);
-      double *c = &coef[4 * k];
+    double s0, p0;
+    node(0, s0, p0);
+    for (int k = 0; k < n; ++k) {
+      double s1, p1;
+      node(k + 1, s1, p1);
+      double *c = &table[4 * k];
       c[0] = s0;
-      c[1] = H * p0;
-      c[2] = 3.0 * (s1 - s0) - H * (2.0 * p0 + p1);
-      c[3] = 2.0 * (s0 - s1) + H * (p0 + p1);
+      c[1] = h * p0;
+      c[2] = 3.0 * (s1 - s0) - h * (2.0 * p0 + p1);
+      c[3] = 2.0 * (s0 - s1) + h * (p0 + p1);
       s0 = s1;
       p0 = p1;
     }
+  }
+  DUSTAGG_NOINLINE RootTable() // (once: kept out of the loops that call get())
+  {
+    // in u: the root and ds/du = 2u/g'(s), g' = 4 s^3 - 2/3 (at u = 0: 1/(sqrt(6) S_BREAK))
+    hermite(coef, N, H, [](int k, double &sr, double &p) {
+      const double u = k * H;
+      sr = k == 0 ? S_BREAK : root_of_u(u);
+      p = k == 0 ? 1.0 / (std::sqrt(6.0) * S_BREAK) : 2.0 * u / (4.0 * sr * sr * sr - 2.0 / 3.0);
+    });
+    // in d: the root and ds/dd = 1/g'(s) (> 0.5 for d >= 0)
+    hermite(dcoef, ND, HD, [](int k, double &sr, double &p) {
+      sr = root_of_u(std::sqrt(k * HD - D_BREAK));
+      p = 1.0 / (4.0 * sr * sr * sr - 2.0 / 3.0);
+    });
   }
 };
 
