@@ -28,7 +28,7 @@ mkdir -p "$OUT"; OUT=$(cd "$OUT" && pwd)
 DATA=$OUT/two_bpca.data
 [ -f "$DATA" ] || (cd "$ROOT/benchmarks" && $V/bin/python -c \
   "from bench_pair import collision_data; collision_data('$DATA')")
-NDT=115.01564013805307 # bench_friction.py: the normal period over fix rolling/dt's recommended dt
+NDT=${NDT:-115.01564013805307} # bench_friction.py: the normal period over fix rolling/dt's recommended dt (NDT=50: bench_pair.py)
 if [ "${WHAT#granular}" != "$WHAT" ]; then
   ARGS=(-in "$ROOT/benchmarks/granular_baseline.in" -var data "$DATA" -var ndt $NDT -var nsteps "$STEPS")
   # bench_friction.py's mapping (variant "all")
