@@ -50,17 +50,15 @@ import argparse
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from bench_pair import collision_data  # noqa: E402  (same placement and data file)
+from bench_pair import collision_data, timed_run  # noqa: E402  (same placement, data file, timing)
 from dustagg import scenes  # noqa: E402
 from dustagg.decks import deck_path  # noqa: E402
 from dustagg.materials import contact_scales  # noqa: E402
-from dustagg.plugin import new_lammps  # noqa: E402
 
 # silica, the defaults of both decks
 RADIUS, DENSITY, GAMMA, E, NU, NDT = 0.6e-6, 2650.0, 0.025, 5.4e10, 0.17, 50
@@ -91,27 +89,6 @@ def variants(m):
         "+twist": ("roll off slide off", nohist, "", twist),
         "all": ("", mindlin, roll, twist),
     }
-
-
-def timed_run(deck, variables, steps):
-    """Seconds of `run steps` after the deck's set-up (the deck runs 0 steps), and the number
-    of overlapping grain pairs at the end (compute contact/atom, the same count for both
-    styles)."""
-    args = []
-    for k, v in variables.items():
-        args += ["-var", k, str(v)]  # one argv element per value: multi-word values stay whole
-    lmp = new_lammps(args=args + ["-var", "nsteps", "0"])
-    try:
-        lmp.file(str(deck))
-        t = time.perf_counter()
-        lmp.command(f"run {steps}")
-        elapsed = time.perf_counter() - t
-        lmp.command("compute bench_cc all contact/atom")
-        lmp.command("compute bench_nc all reduce sum c_bench_cc")
-        lmp.command("run 0 post no")
-        return elapsed, lmp.extract_compute("bench_nc", 0, 0) / 2, lmp.extract_global("dt")
-    finally:
-        lmp.close()
 
 
 def main():

@@ -49,15 +49,22 @@ def collision_data(path, n=1000, dv=1.0):
 
 
 def timed_run(deck, variables, steps):
+    """Seconds of `run steps` after the deck's set-up (the deck runs 0 steps), and the number
+    of overlapping grain pairs at the end (compute contact/atom, the same count for both
+    styles)."""
     args = []
     for k, v in variables.items():
-        args += ["-var", k, str(v)]
+        args += ["-var", k, str(v)]  # one argv element per value: multi-word values stay whole
     lmp = new_lammps(args=args + ["-var", "nsteps", "0"])
     try:
         lmp.file(str(deck))
         t = time.perf_counter()
         lmp.command(f"run {steps}")
-        return time.perf_counter() - t, lmp.extract_global("dt")
+        elapsed = time.perf_counter() - t
+        lmp.command("compute bench_cc all contact/atom")
+        lmp.command("compute bench_nc all reduce sum c_bench_cc")
+        lmp.command("run 0 post no")
+        return elapsed, lmp.extract_compute("bench_nc", 0, 0) / 2, lmp.extract_global("dt")
     finally:
         lmp.close()
 
@@ -69,12 +76,12 @@ def speed_table(repeats, steps):
         ours, base, dts = [], [], set()
         for _ in range(repeats):
             # the normal contact alone (the deck's friction off), both at dt = T/50 (ndt 50)
-            t, dt = timed_run(deck_path("aggregate_collision.in"),
+            t, _, dt = timed_run(deck_path("aggregate_collision.in"),
                               {"data": data, "final": Path(tmp) / "f.dump", "friction": "off",
                                "ndt": 50, "restart_out": Path(tmp) / "f.restart"}, steps)
             ours.append(t)
             dts.add(dt)
-            t, dt = timed_run(HERE / "granular_baseline.in", {"data": data, "ndt": 50}, steps)
+            t, _, dt = timed_run(HERE / "granular_baseline.in", {"data": data, "ndt": 50}, steps)
             base.append(t)
             dts.add(dt)
     if len(dts) != 1:

@@ -202,14 +202,6 @@ inline double break_impulse(double mu, double vn, double u_prev, double f_prev,
   return heat;
 }
 
-// Normal JKR contact of two grains. `s` are the scales of R = r_i r_j/(r_i + r_j) (hosts cache
-// them for monodisperse types). `rec` is the record of an existing contact or, when `exists`
-// is false, scratch space that becomes the record if the contact forms.
-// Returns the status; the host creates/deletes its record accordingly.
-// `initial`: the host is setting a run up (no time passes): a contact created now is part of
-// the initial state (read_data, create_atoms, displace_atoms), not an event of the dynamics, so
-// it books no snap-in or asperity energy and gets no kick; its U is elastic energy from the
-// start. (Contacts restored by read_restart already exist.)
 // The damping coefficient jkr::damping_coefficient(s, m_i m_j/(m_i + m_j), scale) of the last
 // pair a loop evaluated, reused while the next pair has the same masses, scales and scale (like
 // grains: nearly every pair; the same value, without its two divisions and square root).
@@ -228,6 +220,14 @@ struct DampingMemo {
   }
 };
 
+// Normal JKR contact of two grains. `s` are the scales of R = r_i r_j/(r_i + r_j) (hosts cache
+// them for monodisperse types). `rec` is the record of an existing contact or, when `exists`
+// is false, scratch space that becomes the record if the contact forms.
+// Returns the status; the host creates/deletes its record accordingly.
+// `initial`: the host is setting a run up (no time passes): a contact created now is part of
+// the initial state (read_data, create_atoms, displace_atoms), not an event of the dynamics, so
+// it books no snap-in or asperity energy and gets no kick; its U is elastic energy from the
+// start. (Contacts restored by read_restart already exist.)
 // `memo`: a loop's DampingMemo (or none: computed for this pair).
 DUSTAGG_ALWAYS_INLINE Status evaluate_normal(const jkr::Material &mat, const jkr::Scales &s,
                               const NormalOptions &opt, const Grains &g, bool exists, double *rec,
@@ -272,15 +272,8 @@ DUSTAGG_ALWAYS_INLINE Status evaluate_normal(const jkr::Material &mat, const jkr
     res.status = Status::IN_CONTACT;
   }
   const double fjkr = jkr::force_s(s, r);
-  double c = 0.0;
-  if (opt.damping_scale > 0.0) {
-    if (memo) {
-      c = memo->get(s, g.mi, g.mj, opt.damping_scale);
-    } else {
-      const double mu = g.mi * g.mj / (g.mi + g.mj);
-      c = jkr::damping_coefficient(s, mu, opt.damping_scale);
-    }
-  }
+  DampingMemo here; // without a loop's memo: computed for this pair
+  const double c = opt.damping_scale > 0.0 ? (memo ? *memo : here).get(s, g.mi, g.mj, opt.damping_scale) : 0.0;
   const double fdamp = -c * vn;
   res.fn = fjkr + fdamp;
   for (int k = 0; k < 3; ++k) res.f[k] = res.fn * nc[k];

@@ -194,8 +194,8 @@ class ContactStore {
   // booking their energy like a break; each atom holds half of a contact. Nothing to do (and
   // no pass over the slots) when every slot of the local atoms was marked or added this step.
   // `tag`: the IDs of the atoms (needed only when some slot has a peer). Before the removal
-  // the mirrors of the contacts not met are brought up to date from their authorities (each
-  // half books its own copy), and the mirrors of the authorities met count as met. Returns the
+  // the mirrors are brought up to date (sync_mirrors(): the contacts not met are booked by
+  // each half from its own copy), and the mirrors of the authorities met count as met. Returns the
   // number of authorities met whose mirror is missing (0 unless the store was corrupted), the
   // IDs of the first in `missing_ids` (when given).
   template <class Tag = int64_t>
@@ -204,14 +204,15 @@ class ContactStore {
     long total = 0;
     for (int i = 0; i < nlocal; ++i) total += npartner[i];
     if (total == nseen) return 0;
+    sync_mirrors();
     long missing = 0;
     if (tag) {
       for (int i = 0; i < nlocal; ++i)
         for (int s = 0, n = npartner[i]; s < n; ++s) {
           const int p = peer_of(i, s);
           if (p < 0 || p >= nlocal) continue;
-          const int sj = find(p, (int64_t) tag[i]);
           const bool met = seen[(size_t) i * maxc + s] != 0;
+          const int sj = met ? find(p, (int64_t) tag[i]) : -1;
           if (sj < 0) {
             if (met && missing++ == 0 && missing_ids) {
               missing_ids[0] = tag[i];
@@ -219,10 +220,7 @@ class ContactStore {
             }
             continue;
           }
-          if (met) // the mirror of a contact met this step
-            seen[(size_t) p * maxc + sj] = 1;
-          else if (pending) // not met, and its mirror not synced since the last step
-            std::memcpy(record(p, sj), record(i, s), NREC * sizeof(double));
+          if (met) seen[(size_t) p * maxc + sj] = 1; // the mirror of a contact met this step
         }
     }
     for (int i = 0; i < nlocal; ++i)

@@ -195,21 +195,13 @@ class RootTable {
   {
     if (d >= 0.0) { // compression (nearly every contact): the table in d, no square root
       const double q = d * INV_HD;
-      if (q < (double) ND) {
-        const int k = (int) q;
-        const double t = q - k;
-        const double *c = &dcoef[4 * k];
-        return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
-      }
+      if (q < (double) ND) return piece(dcoef, q);
     }
     const double w = d - D_BREAK;
     const double u = w > 0.0 ? std::sqrt(w) : 0.0;
     const double q = u * INV_H;
     if (!(q < (double) N)) return root_closed_form(d);
-    const int k = (int) q;
-    const double t = q - k;
-    const double *c = &coef[4 * k];
-    return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+    return piece(coef, q);
   }
 
  private:
@@ -223,6 +215,15 @@ class RootTable {
   static constexpr double HD = 1.0 / 1024.0, INV_HD = 1024.0;
   double coef[4 * N];
   double dcoef[4 * ND];
+
+  // the cubic of interval floor(q) at its fraction q - floor(q)
+  static double piece(const double *table, double q)
+  {
+    const int k = (int) q;
+    const double t = q - k;
+    const double *c = &table[4 * k];
+    return c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+  }
 
   // cubic Hermite pieces on n intervals of width h from the nodes' values and slopes,
   // node(k, value, slope) for k = 0 .. n
