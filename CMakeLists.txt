@@ -140,9 +140,19 @@ endif()
 
 # ---- C++ kernel tests ----------------------------------------------------------------
 if(DUSTAGG_BUILD_TESTS)
+  enable_testing()
+  # the friction step's floor (benchmarks/friction_floor.cpp, run by bench_friction_floor.py):
+  # the kernels alone, no LAMMPS; -ffp-contract=off keeps its AVX2 loop bit for bit the
+  # portable one. Its self-check (the vectorised loops give the kernels' results bit for bit)
+  # is a test.
+  add_executable(friction_floor benchmarks/friction_floor.cpp)
+  target_link_libraries(friction_floor PRIVATE dustagg_kernels)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(friction_floor PRIVATE -ffp-contract=off -fopenmp-simd)
+  endif()
+  add_test(NAME FrictionFloor.VectorisedLoopsEqualTheKernels COMMAND friction_floor 256 3 1)
   find_package(GTest QUIET)
   if(GTest_FOUND)
-    enable_testing()
     file(GLOB _kernel_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/test_*.cpp)
     add_executable(kernel_tests ${_kernel_tests})
     target_link_libraries(kernel_tests PRIVATE dustagg_kernels GTest::gtest_main)
