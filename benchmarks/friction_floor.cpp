@@ -5,7 +5,7 @@
 // Built with the kernel tests (target friction_floor; its bit-for-bit self-check is the ctest
 // FrictionFloor.VectorisedLoopsEqualTheKernels); run by benchmarks/bench_friction_floor.py,
 // which sets the budget from LAMMPS runs of the same session. Prints nanoseconds per contact
-// and step (all dofs on, elastic path, no events) of loops over N continuing contacts, in two
+// and step (all dofs on, elastic path, no events) of loops over N continuing contacts, in four
 // layouts:
 //
 // (1) contiguous: every contact's inputs and outputs in arrays, warm in cache (nothing gathered)
@@ -45,16 +45,16 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
-#include <string>
 #include <random>
+#include <string>
 #include <vector>
 
 using namespace dustagg;
 
 namespace {
 
-// the contacts' inputs, one array per component (soa), and the same values in the product's
-// per-contact layout
+// the contiguous layout's contacts, one array per component (soa); the contact-order layout
+// keeps its records in the same arrays
 struct Contacts {
   int n;
   std::vector<double> ncx, ncy, ncz, d, ri, rj;
@@ -76,7 +76,8 @@ void resize(Contacts &c, int n)
   for (int k = 0; k < 9; ++k) c.mi[k].assign(n, 0.0), c.mj[k].assign(n, 0.0);
 }
 
-// the per-contact record of the product's loop (friction.h offsets) and its other inputs
+// one contact as the plugin's kernels take it: the record (friction.h offsets), the inputs and
+// this step's outputs side by side
 struct ProductContact {
   double rec[16];
   double nc[3], d, ri, rj, wi[3], wj[3];
