@@ -76,6 +76,12 @@ def mapping(r=RADIUS, gamma=GAMMA, E=E, nu=NU):
                 mu_roll=kr * xc / fncrit, k_twist=kt, mu_twist=kt * pc / fncrit)
 
 
+def friction_ndt(m):
+    """The deck's steps per normal period that give fix rolling/dt's recommended dt (every
+    variant runs at it): period/ndt just below that dt."""
+    return m["T"] / scenes.recommended_dt(radius=RADIUS, density=DENSITY) * (1 + 1e-9)
+
+
 def variants(m):
     nohist = "linear_nohistory 0.0 0.0"
     mindlin = f"mindlin NULL 0.0 {m['mu_s']:.10g}"
@@ -99,9 +105,7 @@ def main():
     args = ap.parse_args()
 
     m = mapping()
-    dt = scenes.recommended_dt(radius=RADIUS, density=DENSITY)
-    period = m["T"]
-    ndt = period / dt * (1 + 1e-9)  # period/ndt just below the recommended dt: every variant uses it
+    ndt = friction_ndt(m)
     var = variants(m)
     names = args.only.split(",") if args.only else list(var)
 

@@ -39,12 +39,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from bench_friction import mapping, variants  # noqa: E402  (granular's parameters, same scene)
+from bench_friction import friction_ndt, mapping, variants  # noqa: E402  (the same scene and dt)
 from bench_pair import collision_data, timed_run  # noqa: E402
-from dustagg import scenes  # noqa: E402
 from dustagg.decks import deck_path  # noqa: E402
-
-RADIUS, DENSITY = 0.6e-6, 2650.0
 
 
 LAYOUTS = ("contiguous", "store", "store-spins", "contact-order")
@@ -91,8 +88,7 @@ def main():
                  "--target friction_floor)")
 
     m = mapping()
-    dt = scenes.recommended_dt(radius=RADIUS, density=DENSITY)
-    ndt = m["T"] / dt * (1 + 1e-9)  # bench_friction.py's step: every run uses it
+    ndt = friction_ndt(m)  # bench_friction.py's step: every run uses it
     _, tang, roll, twist = variants(m)["all"]
     times = {"granular": [], "normal": [], "all": []}
     contacts = {}

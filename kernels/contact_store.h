@@ -133,7 +133,9 @@ class ContactStore {
     npartner[i] = last;
   }
   // the slot is the authority of a contact with local atom p (its mirror's atom), or p = -1:
-  // the only copy on this rank (the partner a ghost)
+  // the only copy on this rank (the partner a ghost). Valid while the local indices and the
+  // neighbour list stand: the pair loop notes it when the list is rebuilt (LAMMPS reorders,
+  // migrates and deletes atoms only then) and at a contact's creation
   void set_peer(int i, int slot, int p) { peer[(size_t) i * maxc + slot] = p; }
   int peer_of(int i, int slot) const { return peer[(size_t) i * maxc + slot]; }
 

@@ -398,9 +398,10 @@ class PairLoop {
   // changes, so the mirrors are brought up to date first (with the local indices of the last
   // step, which only change through the store's copy() and pack(), which sync themselves).
   void begin(ContactStore &st, int nlocal, int nmax, bool stepping_, double dt_,
-             bool rebuilt = true)
+             bool rebuilt_ = true)
   {
-    if (rebuilt) st.sync_mirrors();
+    if (rebuilt_) st.sync_mirrors();
+    rebuilt = rebuilt_;
     stepping = stepping_;
     dt = dt_;
     for (int k = 0; k < Energy::COUNT; ++k) st.elastic[k] = 0.0;
@@ -612,6 +613,7 @@ class PairLoop {
 
  private:
   bool stepping = true;
+  bool rebuilt = true; // begin()'s: the list is new this step
   double dt = 0.0;
   unsigned step = 0;
   long marks = 0; // seen marks set by evaluate() since begin(), for the store at end()
@@ -803,7 +805,9 @@ DUSTAGG_ALWAYS_INLINE bool PairLoop::evaluate(Host &host, const Atoms<Tag> &at, 
     o.kind = PairOutcome::CONTACT;
     // the authority stands for its mirror too (brought up to date when read: ContactStore)
     nmarks += st.mark_slot(h, si, jlocal ? 2 : 1);
-    st.set_peer(h, si, jlocal ? (on_j ? i : j) : -1);
+    // the mirror's atom: it changes only with the list (local indices, ghost images), so it
+    // is noted when the list is new (a new contact's at its creation, commit())
+    if (rebuilt) st.set_peer(h, si, jlocal ? (on_j ? i : j) : -1);
   }
 
   // forces and torques (res.f acts on a, -res.f on b)
